@@ -1,0 +1,28 @@
+# BarrettHand BH8-280 (three fingers; F1 and F2 share the spread joint, F3 is fixed).
+# Palm frame: origin at the centre of the palm face, +z out of the palm (the approach
+# direction), +y towards the thumb F3. Fingers open point along +z and close towards the
+# palm centre. Lengths in metres, angles in radians.
+name: barrett_bh8_280
+palm:
+  half_extent: [0.045, 0.045]   # palm face, x and y
+  depth: 0.085                  # palm body behind the face (towards -z), to the wrist
+  pad_half_extent: 0.03         # the palm contact pad
+fingers:
+  # closing direction at spread s: +y rotated by spread_sign * s about +z (F3: -y, fixed)
+  - {name: f1, base: [0.025, -0.05, 0.0], direction: [0.0, 1.0, 0.0], spread_sign: 1.0}
+  - {name: f2, base: [-0.025, -0.05, 0.0], direction: [0.0, 1.0, 0.0], spread_sign: -1.0}
+  - {name: f3, base: [0.0, 0.05, 0.0], direction: [0.0, -1.0, 0.0], spread_sign: 0.0}
+links:
+  proximal_length: 0.070
+  distal_length: 0.058
+  width: 0.025
+  thickness: 0.020
+  distal_offset: 0.733          # distal link bent 42° from the proximal at q = 0
+  coupling: 0.333               # distal turns 1/3 as fast as proximal before breakaway
+  max_angle: 2.44               # proximal travel, 140°
+# Sensors of §4.1.3. A 'tip' is a Nano17 6-axis fingertip: it reports the contact location and
+# normal. A 'pad' reports only that it touched: location = pad centre, normal = pad normal.
+sensors:
+  tip: {position_sigma: 0.005, normal_sigma: 0.5236}
+  pad: {position_sigma: 0.010, normal_sigma: 1.5708}
+proprioception_sigma: 0.005     # §4.1.2

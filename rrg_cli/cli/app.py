@@ -1,0 +1,92 @@
+"""The ``rrg`` typer app. Commands live in ``cmd_*.py`` modules, each with ``register(app)``.
+
+Errors: an :class:`~rrg_cli.core.errors.RrgError` prints one sentence and exits non-zero; any
+other exception prints one line too, and a traceback only with ``--debug`` (or RRG_DEBUG=1).
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import pkgutil
+import sys
+import warnings
+
+import typer
+
+from ..core.errors import RrgError
+from .output import console
+
+app = typer.Typer(
+    name="rrg",
+    help="Relatively Robust Grasping: belief-space grasping with world-relative trajectories.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+_state = {"debug": False}
+
+
+@app.callback()
+def _root(debug: bool = typer.Option(False, "--debug", help="Show tracebacks for errors.")) -> None:
+    if debug:
+        _state["debug"] = True
+
+
+def _register_commands() -> None:
+    from . import __path__ as cli_path
+
+    for info in sorted(pkgutil.iter_modules(cli_path), key=lambda m: m.name):
+        if info.name.startswith("cmd_"):
+            module = importlib.import_module(f"{__package__}.{info.name}")
+            module.register(app)
+
+
+_register_commands()
+
+
+def _debug_requested(argv: list[str]) -> bool:
+    return _state["debug"] or "--debug" in argv or os.environ.get("RRG_DEBUG") == "1"
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = _debug_requested(argv)
+    # --debug is accepted anywhere on the line, not only before the command
+    if "--debug" in argv and argv.index("--debug") > 0:
+        argv.remove("--debug")
+        argv.insert(0, "--debug")
+
+    def _warn(message, category, filename, lineno, file=None, line=None):
+        console.print(f"[yellow]warning:[/] {message}")
+
+    warnings.showwarning = _warn
+    try:
+        app(args=argv, standalone_mode=False)
+    except RrgError as exc:
+        if debug:
+            console.print_exception()
+        console.print(f"[red]error:[/] {exc}")
+        sys.exit(exc.exit_code)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except typer.Abort:
+        console.print("[red]aborted[/]")
+        sys.exit(130)
+    except SystemExit:
+        raise
+    except KeyboardInterrupt:
+        console.print("[red]interrupted[/]")
+        sys.exit(130)
+    except Exception as exc:  # click usage errors arrive here too
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show(file=sys.stderr)
+            sys.exit(exc.exit_code)
+        if debug:
+            console.print_exception()
+        console.print(f"[red]internal error:[/] {type(exc).__name__}: {exc} (rerun with --debug for a traceback)")
+        sys.exit(1)
+    sys.exit(0)

@@ -1,0 +1,76 @@
+"""Loading YAML into validated models, with errors that name the file, the field and the fix."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import TypeVar
+
+import yaml
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from .errors import ConfigError
+
+M = TypeVar("M", bound=BaseModel)
+
+
+class Strict(BaseModel):
+    """Base for config models: unknown keys are errors (a typo must not pass silently)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def project_root() -> Path:
+    """The folder holding ``configs/`` and ``objects/`` (override with ``RRG_ROOT``)."""
+    env = os.environ.get("RRG_ROOT")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        if (parent / "configs").is_dir() and (parent / "objects").is_dir():
+            return parent
+    return Path.cwd()
+
+
+def read_yaml(path: Path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: file not found; check the path or create it.")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or "invalid YAML"
+        raise ConfigError(f"{path}:{where}: {problem}; fix the YAML syntax there.") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level; write 'key: value' pairs.")
+    return data
+
+
+def describe_validation_error(path: Path, exc: ValidationError) -> str:
+    """One sentence for the first validation problem (the rest follow in brackets)."""
+    errors = exc.errors()
+    first = errors[0]
+    field = ".".join(str(p) for p in first["loc"]) or "(top level)"
+    msg = first["msg"]
+    if first["type"] == "extra_forbidden":
+        fix = "remove it or correct its spelling"
+        msg = "unknown field"
+    elif first["type"] == "missing":
+        fix = "add it"
+        msg = "required field is missing"
+    else:
+        fix = "correct its value"
+    more = f" (and {len(errors) - 1} more problem(s))" if len(errors) > 1 else ""
+    return f"{path}: field '{field}': {msg}; {fix}{more}."
+
+
+def load_model(file: Path, model: type[M], **extra) -> M:
+    """Read YAML at ``file`` into ``model``; ``extra`` keys are merged in before validation."""
+    data = read_yaml(file)
+    data.update(extra)
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(describe_validation_error(Path(file), exc)) from None

@@ -1,0 +1,32 @@
+"""User-facing errors: one clear sentence naming the file/field and the fix.
+
+The CLI prints ``str(error)`` and exits with ``error.exit_code``; a traceback only with ``--debug``.
+"""
+
+from __future__ import annotations
+
+
+class RrgError(Exception):
+    """An error caused by the user's input or environment, with a one-sentence message."""
+
+    exit_code = 2
+
+
+class ConfigError(RrgError):
+    """A YAML file is missing, malformed or fails validation."""
+
+
+class MeshError(RrgError):
+    """A mesh file is missing, unreadable or unusable."""
+
+
+class CacheError(RrgError):
+    """A cache artifact cannot be written (a corrupt one is a miss, never this)."""
+
+
+class InfeasibleError(RrgError):
+    """No trajectory can be executed at the requested pose."""
+
+
+class ModelError(RrgError):
+    """A model file (e.g. ``.pomdp``) is malformed."""
