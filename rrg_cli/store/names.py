@@ -8,3 +8,9 @@ ATTR_CONFIG = "config"
 ATTR_CREATED = "created"
 ATTR_VERSION = "rrg_version"
 ATTR_COMPLETE = "complete"
+
+# --- geometry: signed-distance fields (stage "sdf") ---------------------------------------
+
+# --- wrt: Ω tables and observation clusters (stage "omega") --------------------------------
+
+# --- finite: chapter-2 models and policies (stages "finite", "policy") ---------------------

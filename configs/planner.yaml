@@ -1,0 +1,28 @@
+# Planner, belief and clustering parameters (thesis values where it gives them).
+belief:
+  mls_radius_cells: 2            # §3.4.1: smooth over ±2 cells around the best cell
+  mls_variance_cells: 0.6        # §3.4.1: Gaussian variance, in (grid spacing)²
+transition:                      # §3.8.5
+  p_bump: 0.3                    # probability of the "bumped" outcome after a contact
+  sigma_stay: 0.005              # m (≡ 0.05 rad), Gaussian about w
+  sigma_bump: 0.01               # m (≡ 0.1 rad), Gaussian about w_b
+  metres_per_force: 0.01         # translation per unit summed contact force
+  radians_per_torque: 1.0        # rotation per unit summed torque (N·m of unit forces)
+  support: [0.02, 0.2]           # sample w' up to 2 cm / 0.2 rad away
+  reorient_fail_base: 0.05       # §3.10.3: failure probability of a reorient at zero covariance
+  reorient_fail_per_std: 2.0     # ... grows with the belief's normalised std (per metre)
+clustering:                      # §3.8.4
+  match_distance: 0.02           # m, contact positions on the object
+  match_angle: 0.5236            # rad, contact normals (30°)
+  prune_probability: 0.01        # discard clusters below this at all three levels
+  prune_levels: [[1.0, 1.0, 1.0], [0.2, 0.2, 0.2], [0.005, 0.005, 0.05]]  # σ scales; last is absolute
+  merge_entropy_fraction: 0.10   # |ΔH| < 10 % of the maximum grid entropy
+  merge_variance_ratio: 1.2
+  merge_std_abs: 0.01            # m (θ in the 1 cm ≡ 0.1 rad metric)
+search:                          # §3.2, §3.11
+  horizon: 2
+  leaf: success                  # success | entropy
+  action_cost: 0.01
+  branch_cumulative: 0.5         # on-line pruning of observation branches
+  delta: 0.1                     # declare success when P_b(G) > 1 - δ
+  max_actions: 10

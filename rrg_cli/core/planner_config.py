@@ -1,0 +1,57 @@
+"""Schema of ``configs/planner.yaml``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field
+
+from .configio import Strict, load_model, project_root
+
+
+class BeliefParams(Strict):
+    mls_radius_cells: int = Field(2, ge=1)
+    mls_variance_cells: float = Field(0.6, gt=0)
+
+
+class TransitionParams(Strict):
+    p_bump: float = Field(ge=0, le=1)
+    sigma_stay: float = Field(gt=0)
+    sigma_bump: float = Field(gt=0)
+    metres_per_force: float = Field(ge=0)
+    radians_per_torque: float = Field(ge=0)
+    support: tuple[float, float]
+    reorient_fail_base: float = Field(ge=0, le=1)
+    reorient_fail_per_std: float = Field(ge=0)
+
+
+class ClusteringParams(Strict):
+    match_distance: float = Field(gt=0)
+    match_angle: float = Field(gt=0)
+    prune_probability: float = Field(ge=0, lt=1)
+    prune_levels: list[tuple[float, float, float]] = Field(min_length=1)
+    merge_entropy_fraction: float = Field(gt=0)
+    merge_variance_ratio: float = Field(gt=1)
+    merge_std_abs: float = Field(ge=0)
+
+
+class SearchParams(Strict):
+    horizon: int = Field(2, ge=1, le=4)
+    leaf: Literal["success", "entropy"] = "success"
+    action_cost: float = Field(0.01, ge=0)
+    branch_cumulative: float = Field(0.5, gt=0, le=1)
+    delta: float = Field(0.1, gt=0, lt=1)
+    max_actions: int = Field(10, ge=1)
+
+
+class PlannerConfig(Strict):
+    belief: BeliefParams
+    transition: TransitionParams
+    clustering: ClusteringParams
+    search: SearchParams
+
+
+def load_planner(path: str | Path | None = None) -> PlannerConfig:
+    p = Path(path) if path else project_root() / "configs" / "planner.yaml"
+    return load_model(p, PlannerConfig)
