@@ -12,5 +12,14 @@ ATTR_COMPLETE = "complete"
 # --- geometry: signed-distance fields (stage "sdf") ---------------------------------------
 
 # --- wrt: Ω tables and observation clusters (stage "omega") --------------------------------
+OMEGA_TABLE = "omega"  # group: per-cell simulated outcomes (arrays named after OmegaTable fields)
+OMEGA_CLUSTERS = "clusters"  # group: observation clusters (arrays named after ClusterSet fields)
+OMEGA_WRT = "wrt"
+OMEGA_KIND = "kind"
+OMEGA_E0 = "e0"
+OMEGA_GRID = "grid"
+CLUSTERS_INITIAL = "clusters_initial"
+CLUSTERS_PRUNED = "clusters_pruned"
+CLUSTERS_FINAL = "clusters_final"
 
 # --- finite: chapter-2 models and policies (stages "finite", "policy") ---------------------
