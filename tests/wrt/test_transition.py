@@ -1,0 +1,145 @@
+"""Transition model (§3.8.5) and reorientation (§3.10.3)."""
+
+import numpy as np
+import pytest
+
+from rrg_cli.core.object_config import GridSpec
+from rrg_cli.core.planner_config import TransitionParams
+from rrg_cli.core.pose import wrap_angle
+from rrg_cli.wrt.belief import BeliefGrid
+from rrg_cli.wrt.transition import (
+    bump_poses,
+    reorient,
+    reorient_failure,
+    transition,
+    transition_mass,
+)
+
+GRID = GridSpec(shape=(31, 31, 25), spacing=(0.005, 0.005, 0.04))
+PARAMS = TransitionParams(
+    p_bump=0.3,
+    sigma_stay=0.005,
+    sigma_bump=0.01,
+    metres_per_force=0.01,
+    radians_per_torque=1.0,
+    support=(0.02, 0.2),
+    reorient_fail_base=0.05,
+    reorient_fail_per_std=2.0,
+)
+COM = np.array([0.0, 0.0, 0.05])
+
+
+def three_contacts():
+    pos = np.array([[-0.05, 0.01, 0.05], [0.04, -0.02, 0.05], [0.0, 0.06, 0.04]])
+    nrm = np.array([[-1.0, 0.0, 0.0], [0.8, -0.6, 0.0], [0.0, 1.0, 0.3]])
+    return pos, nrm
+
+
+def test_no_contacts_is_the_identity():
+    b = BeliefGrid.gaussian([0.0, 0.0, 0.0], [0.01, 0.01, 0.1], GRID)
+    assert transition(b, np.zeros((0, 3)), np.zeros((0, 3)), COM, PARAMS) is b
+    np.testing.assert_array_equal(transition_mass(b, np.zeros((0, 3)), np.zeros((0, 3)), COM, PARAMS), b.probs)
+
+
+def test_mass_is_conserved_before_renormalisation():
+    b = BeliefGrid.gaussian([0.0, 0.0, 0.0], [0.008, 0.008, 0.04], GRID)
+    pos, nrm = three_contacts()
+    m = transition_mass(b, pos, nrm, COM, PARAMS)
+    assert np.all(m >= 0)
+    assert m.sum() == pytest.approx(1.0, abs=1e-6)
+    # and a single strong push conserves it too while the belief stays off the borders
+    m1 = transition_mass(b, pos[:1], nrm[:1], COM, PARAMS)
+    assert m1.sum() == pytest.approx(1.0, abs=1e-6)
+
+
+def test_mass_pushed_off_the_grid_is_lost_not_piled_up():
+    b = BeliefGrid.gaussian([0.0, 0.0, 0.0], [0.02, 0.02, 0.1], GRID)
+    m = transition_mass(b, [[-0.05, 0.0, 0.05]], [[-1.0, 0.0, 0.0]], COM, PARAMS)
+    assert 0.9 < m.sum() < 1.0 - 1e-4
+
+
+def test_contact_with_normal_minus_x_pushes_towards_plus_x():
+    b = BeliefGrid.gaussian([0.0, 0.0, 0.0], [0.008, 0.008, 0.08], GRID)
+    # the hand touches the object's -x face at the height of its centre, on its axis
+    t = transition(b, [[-0.05, 0.0, 0.05]], [[-1.0, 0.0, 0.0]], COM, PARAMS)
+    dx = t.mean()[0] - b.mean()[0]
+    assert 0.001 < dx <= PARAMS.metres_per_force
+    assert abs(t.mean()[1]) < 1e-6
+    assert abs(t.mean()[2]) < 0.02
+
+
+def test_off_centre_push_turns_the_object():
+    b = BeliefGrid.gaussian([0.0, 0.0, 0.0], [0.004, 0.004, 0.04], GRID)
+    # +x force applied at y = +3 cm: torque about z is -0.03 N·m, a clockwise turn
+    t = transition(b, [[-0.05, 0.03, 0.05]], [[-1.0, 0.0, 0.0]], COM, PARAMS)
+    assert t.mean()[2] < -0.002
+
+
+def test_bump_pose_by_hand():
+    params = PARAMS.model_copy(update={"metres_per_force": 0.02, "radians_per_torque": 2.0})
+    w = np.array([0.1, 0.0, np.pi / 2])
+    com = np.array([0.01, 0.0, 0.05])  # in the object frame: world (0.1, 0.01) at θ = π/2
+    wb = bump_poses(w, [[0.1, 0.06, 0.0]], [[0.0, 1.0, 0.0]], com, params)
+    # force (0, -1) at (0.1, 0.06); lever from the com (0, 0.05) -> torque 0
+    np.testing.assert_allclose(wb, [0.1, -0.02, np.pi / 2], atol=1e-12)
+    wb = bump_poses(w, [[0.12, 0.01, 0.0]], [[0.0, 1.0, 0.0]], com, params)
+    # lever (0.02, 0) × force (0, -1) = -0.02 -> dθ = -0.04 about the com, then -2 cm in y
+    dth = -0.04
+    ox, oy = 0.0, -0.01  # origin relative to the com
+    expected = [0.1 + np.cos(dth) * ox - np.sin(dth) * oy, 0.01 + np.sin(dth) * ox + np.cos(dth) * oy - 0.02,
+                np.pi / 2 + dth]
+    np.testing.assert_allclose(wb, expected, atol=1e-12)
+
+
+def test_vertical_push_moves_nothing():
+    w = np.array([[0.0, 0.0, 0.3]])
+    wb = bump_poses(w, [[0.02, 0.0, 0.1]], [[0.0, 0.0, 1.0]], COM, PARAMS)
+    np.testing.assert_allclose(wb, w, atol=1e-15)
+
+
+def test_stay_probability_shrinks_as_the_bump_grows():
+    b = BeliefGrid.gaussian([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], GRID)  # all mass on one cell
+    near = lambda q: (np.abs(q[..., 0]) <= 0.01) & (np.abs(q[..., 1]) <= 0.01) & (np.abs(q[..., 2]) <= 0.1)
+    pos, nrm = [[-0.05, 0.0, 0.05]], [[-1.0, 0.0, 0.0]]
+    # the share of the stay Gaussian inside the zone, from a transition that always stays
+    only_stay = transition(b, pos, nrm, COM, PARAMS.model_copy(update={"metres_per_force": 0.0, "p_bump": 0.0}))
+    zone = only_stay.mass_within(near)
+    small = transition(b, pos, nrm, COM, PARAMS.model_copy(update={"metres_per_force": 0.001}))
+    big = transition(b, pos, nrm, COM, PARAMS.model_copy(update={"metres_per_force": 0.05}))
+    assert 0.8 < zone < 1.0
+    assert small.mass_within(near) > (1 - PARAMS.p_bump) * zone
+    # a 5 cm bump lands outside the zone; without the shrinkage the stay outcome would
+    # still keep (1 - p_bump)·zone there
+    assert big.mass_within(near) < 0.5 * (1 - PARAMS.p_bump) * zone
+
+
+def test_theta_wraps_on_a_full_circle_grid():
+    grid = GridSpec(shape=(21, 21, 63), spacing=(0.005, 0.005, 2 * np.pi / 63))
+    b = BeliefGrid.gaussian([0.0, 0.0, np.pi - 0.02], [0.005, 0.005, 0.05], grid)
+    m = transition_mass(b, [[-0.05, 0.03, 0.05]], [[-1.0, 0.0, 0.0]], COM, PARAMS)
+    assert m.sum() == pytest.approx(1.0, abs=1e-6)
+
+
+def test_reorient_moves_mean_theta_by_the_successful_part():
+    b = BeliefGrid.gaussian([0.02, -0.01, 0.1], [0.005, 0.005, 0.05], GRID)
+    p_fail = reorient_failure(b, PARAMS)
+    r = reorient(b, 0.3, PARAMS)
+    assert 0.05 < p_fail < 0.2
+    assert wrap_angle(r.mean()[2] - b.mean()[2]) == pytest.approx(0.3 * (1 - p_fail), abs=0.01)
+    np.testing.assert_allclose(r.mean()[:2], b.mean()[:2], atol=1e-6)
+    np.testing.assert_allclose(r.centre, [0.02, -0.01, 0.4])
+
+
+def test_reorient_turns_about_the_centre_of_mass():
+    b = BeliefGrid.gaussian([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], GRID)
+    params = PARAMS.model_copy(update={"reorient_fail_base": 0.0})
+    r = reorient(b, np.pi / 2, params, com=(0.02, 0.0, 0.05))
+    # the origin, 2 cm behind the com along -x, ends 2 cm behind it along -y
+    np.testing.assert_allclose(r.centre, [0.02, -0.02, np.pi / 2], atol=1e-12)
+    np.testing.assert_allclose(r.mean(), r.centre, atol=1e-9)
+
+
+def test_reorient_failure_grows_with_the_belief_spread():
+    narrow = BeliefGrid.gaussian([0.0, 0.0, 0.0], [0.002, 0.002, 0.02], GRID)
+    wide = BeliefGrid.gaussian([0.0, 0.0, 0.0], [0.02, 0.02, 0.2], GRID)
+    assert PARAMS.reorient_fail_base < reorient_failure(narrow, PARAMS) < reorient_failure(wide, PARAMS)
