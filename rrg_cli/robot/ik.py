@@ -1,0 +1,220 @@
+"""Inverse kinematics of the WAM for a palm pose, with redundancy resolution (App. B.2.2).
+
+The WAM has a spherical shoulder (joints 1–3 meet at the DH origin) and a spherical wrist
+(joints 5–7 meet at the wrist centre), with the elbow offset a3 = −a4. Given the redundant
+joint 3, the other six follow in closed form: the shoulder–wrist distance fixes joint 4 (two
+solutions), pointing the shoulder at the wrist fixes joints 1–2 (two), and the wrist
+orientation fixes joints 5–7 as ZYZ Euler angles (two). Sweeping joint 3 therefore yields
+the whole solution set Θ_i of a pose, which is what B.2.2's improved method selects from;
+everything is vectorised over poses, sweep values and the 8 branches. Every candidate is
+checked by forward kinematics, so a returned solution is exact to ``ik.tolerance``.
+
+:func:`refine_dls` is the incremental (damped least-squares Jacobian) IK that B.2.4 uses to
+pull joint-interpolated subgoals onto a Cartesian path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.errors import ConfigError
+from .wam import Robot, dh_matrices
+
+TWO_PI = 2.0 * np.pi
+HALF_PI = 0.5 * np.pi
+
+
+def _check_structure(robot: Robot) -> None:
+    """The closed form needs the WAM's DH structure (only a3, a4, d3, d5, d7 free)."""
+    dh = robot.dh
+    a, d, al = dh["a"], dh["d"], dh["alpha"]
+    pattern = np.array([-HALF_PI, HALF_PI, -HALF_PI, HALF_PI, -HALF_PI, HALF_PI, 0.0])
+    zero_a = a[[0, 1, 4, 5, 6]]
+    zero_d = d[[0, 1, 3, 5]]
+    if (
+        np.abs(al - pattern).max() > 1e-9
+        or np.abs(zero_a).max() > 1e-12
+        or np.abs(zero_d).max() > 1e-12
+        or robot.config.ik.sweep_joint != 2
+    ):
+        raise ConfigError(
+            f"{robot.config.path or 'robot config'}: field 'joints': the analytic IK needs the WAM's DH "
+            "structure (alpha = ∓π/2 alternating, only a3, a4, d3, d5, d7 non-zero, ik.sweep_joint 2); "
+            "restore the WAM DH rows."
+        )
+
+
+def wrap_into_limits(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Shift angles by multiples of 2π into [lower, lower + 2π); report whether ≤ upper.
+
+    q: (..., 7) -> (q', ok (...,) bool).
+    """
+    w = lower + np.mod(q - lower, TWO_PI)
+    # a value a hair below 'lower' must not jump by 2π
+    w = np.where(w - TWO_PI >= lower - 1e-9, w - TWO_PI, w)
+    return w, np.all(w <= upper + 1e-9, axis=-1)
+
+
+def sweep_values(robot: Robot, extra: np.ndarray | None = None) -> np.ndarray:
+    """Joint-3 samples over its range, step ``ik.sweep_step``; ``extra`` (k,) prepended. -> (s,)."""
+    j = robot.config.ik.sweep_joint
+    lo, hi = robot.lower[j], robot.upper[j]
+    n = int(np.floor((hi - lo) / robot.config.ik.sweep_step)) + 1
+    grid = np.linspace(lo, hi, n)
+    if extra is None:
+        return grid
+    extra = np.clip(np.atleast_1d(np.asarray(extra, float)), lo, hi)
+    return np.concatenate([extra, grid])
+
+
+def ik_candidates(robot: Robot, T: np.ndarray, q3: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """All closed-form solutions for palm poses T at the given joint-3 values.
+
+    T: (..., 4, 4) world palm poses; q3: (..., s) (broadcast against the batch) or (s,).
+    Returns ``q (..., s*8, 7)``, ``reached (..., s*8)`` (a real solution exists, ignoring
+    limits) and ``ok (..., s*8)`` (reached, within joint limits, FK-verified).
+    """
+    _check_structure(robot)
+    T = np.asarray(T, float)
+    batch = T.shape[:-2]
+    q3 = np.broadcast_to(np.asarray(q3, float), batch + np.shape(q3)[-1:])
+    dh = robot.dh
+    A3, A4, D3, D5, D7 = dh["a"][2], dh["a"][3], dh["d"][2], dh["d"][4], dh["d"][6]
+    off = dh["theta_offset"]
+
+    # target flange in the base frame, and the wrist centre W = flange − d7·z7
+    F = np.linalg.inv(robot.base) @ T @ np.linalg.inv(robot.flange_to_palm)
+    R07 = F[..., :3, :3]
+    W = F[..., :3, 3] - D7 * R07[..., :, 2]  # (..., 3)
+    r2 = np.sum(W**2, axis=-1)
+
+    # joint 4: |W|² = K + P sin θ4 + Q cos θ4   (θ are DH angles, i.e. q + offset)
+    K = A3**2 + A4**2 + D3**2 + D5**2
+    P = 2.0 * (A3 * D5 - D3 * A4)
+    Q = 2.0 * (A3 * A4 + D3 * D5)
+    Rpq = np.hypot(P, Q)
+    c4arg = (r2 - K) / Rpq
+    reach4 = np.abs(c4arg) <= 1.0 + 1e-9
+    g4 = np.arccos(np.clip(c4arg, -1.0, 1.0))
+    t4 = np.arctan2(P, Q)[..., None] + np.stack([g4, -g4], axis=-1)  # (..., 2)
+    s4, c4 = np.sin(t4), np.cos(t4)
+    vx = A3 + A4 * c4 + D5 * s4  # wrist centre in frame 2 before joint 3: (vx, 0, vz)
+    vz = D3 - A4 * s4 + D5 * c4
+
+    # joint 3 swept: w2 = Rz(θ3)·v = (a, b, c)
+    t3 = q3[..., None, :] + off[2]  # (..., 1, s)
+    a = np.cos(t3) * vx[..., None]  # (..., 2, s)
+    b = np.sin(t3) * vx[..., None]
+    c = np.broadcast_to(vz[..., None], a.shape)
+
+    # joint 2: c·cos θ2 − a·sin θ2 = Wz
+    rho = np.hypot(a, c)
+    Wz = W[..., 2][..., None, None]
+    c2arg = Wz / np.where(rho > 1e-12, rho, 1e-12)
+    reach2 = np.abs(c2arg) <= 1.0 + 1e-9
+    g2 = np.arccos(np.clip(c2arg, -1.0, 1.0))
+    phi = np.arctan2(a, c)
+    t2 = -phi[..., None] + np.stack([g2, -g2], axis=-1)  # (..., 2, s, 2)
+    X = a[..., None] * np.cos(t2) + c[..., None] * np.sin(t2)
+    # joint 1 turns (X, b) onto (Wx, Wy)
+    t1 = np.arctan2(W[..., 1], W[..., 0])[..., None, None, None] - np.arctan2(b[..., None], X)
+
+    shape = t1.shape  # (..., 2, s, 2)
+    t4b = np.broadcast_to(t4[..., :, None, None], shape)
+    t3b = np.broadcast_to(t3[..., :, :, None], shape)
+    first = np.stack([t1, t2, t3b, t4b], axis=-1)  # (..., 2, s, 2, 4)
+    m = dh_matrices(first, dh["d"][:4], dh["a"][:4], dh["alpha"][:4])
+    R04 = m[..., 0, :3, :3] @ m[..., 1, :3, :3] @ m[..., 2, :3, :3] @ m[..., 3, :3, :3]
+    M = np.swapaxes(R04, -1, -2) @ R07[..., None, None, None, :, :]  # R47 = Rz(θ5) Ry(θ6) Rz(θ7)
+
+    # wrist: ZYZ Euler angles, two branches (θ6 = ±β)
+    beta = np.arccos(np.clip(M[..., 2, 2], -1.0, 1.0))
+    t6 = np.stack([beta, -beta], axis=-1)  # (..., 2, s, 2, 2)
+    sgn = np.array([1.0, -1.0])
+    t5 = np.arctan2(sgn * M[..., 1, 2][..., None], sgn * M[..., 0, 2][..., None])
+    # θ7 from what remains, which also handles the wrist singularity β ≈ 0
+    c5, s5, c6, s6 = np.cos(t5), np.sin(t5), np.cos(t6), np.sin(t6)
+    # (Rz(θ5) Ry(θ6))ᵀ M, rows 0 and 1 of column 0 only
+    m00, m10, m20 = (M[..., i, 0][..., None] for i in range(3))
+    m01, m11, m21 = (M[..., i, 1][..., None] for i in range(3))
+    r00 = c6 * (c5 * m00 + s5 * m10) - s6 * m20
+    r10 = -s5 * m00 + c5 * m10
+    r01 = c6 * (c5 * m01 + s5 * m11) - s6 * m21
+    r11 = -s5 * m01 + c5 * m11
+    t7 = np.arctan2(r10 - r01, r00 + r11)
+
+    full = np.broadcast_to(first[..., None, :], shape + (2, 4))
+    theta = np.concatenate([full, t5[..., None], t6[..., None], t7[..., None]], axis=-1)  # (..., 2, s, 2, 2, 7)
+    reached = np.broadcast_to(
+        (reach4[..., None, None, None, None] & reach2[..., None, None]),
+        theta.shape[:-1],
+    )
+    s = q3.shape[-1]
+    theta = theta.reshape(batch + (2 * s * 4, 7))
+    reached = reached.reshape(batch + (2 * s * 4,))
+
+    q, inside = wrap_into_limits(theta - off, robot.lower, robot.upper)
+    pose = robot.palm_pose(q)
+    perr = np.linalg.norm(pose[..., :3, 3] - T[..., None, :3, 3], axis=-1)
+    rerr = np.linalg.norm(pose[..., :3, :3] - T[..., None, :3, :3], axis=(-2, -1))
+    tol = robot.config.ik.tolerance
+    exact = (perr < tol) & (rerr < tol)
+    return q, reached & exact, reached & exact & inside
+
+
+def solve_ik(robot: Robot, T: np.ndarray, seed: np.ndarray | None = None) -> np.ndarray | None:
+    """A joint configuration within limits whose palm pose is T, nearest the seed, or None.
+
+    Redundancy is resolved by taking, over the joint-3 sweep (which includes the seed's own
+    joint 3), the solution closest to ``seed`` (default: the home configuration).
+    T: (4, 4) world palm pose; seed: (7,) -> (7,) or None.
+    """
+    seed = robot.home if seed is None else np.asarray(seed, float)
+    q, _, ok = ik_candidates(robot, T, sweep_values(robot, seed[2:3]))
+    if not ok.any():
+        return None
+    q = q[ok]
+    return q[np.argmin(np.linalg.norm(q - seed, axis=-1))].copy()
+
+
+def rotation_error(R_target: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """World-frame rotation vector taking R to R_target. (..., 3, 3) x2 -> (..., 3)."""
+    E = R_target @ np.swapaxes(R, -1, -2)
+    v = 0.5 * np.stack([E[..., 2, 1] - E[..., 1, 2], E[..., 0, 2] - E[..., 2, 0], E[..., 1, 0] - E[..., 0, 1]], -1)
+    s = np.linalg.norm(v, axis=-1)
+    cth = np.clip((np.trace(E, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+    ang = np.arctan2(s, cth)
+    scale = np.where(s > 1e-9, ang / np.where(s > 1e-9, s, 1.0), 1.0)
+    return v * scale[..., None]
+
+
+def pose_error(T_target: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """6-vector (position error, rotation vector) from T to T_target. (..., 4, 4) x2 -> (..., 6)."""
+    dp = T_target[..., :3, 3] - T[..., :3, 3]
+    return np.concatenate([dp, rotation_error(T_target[..., :3, :3], T[..., :3, :3])], axis=-1)
+
+
+def refine_dls(
+    robot: Robot, T: np.ndarray, q0: np.ndarray, iterations: int | None = None, damping: float | None = None
+) -> np.ndarray:
+    """Damped least-squares IK steps from q0 towards palm poses T, clamped to joint limits.
+
+    Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e with e the (magnitude-limited) pose error. Batched over
+    configurations: T (m, 4, 4), q0 (m, 7) -> (m, 7).
+    """
+    cfg = robot.config.trajectory
+    iterations = cfg.dls_iterations if iterations is None else iterations
+    lam2 = (cfg.dls_damping if damping is None else damping) ** 2
+    q = np.array(q0, float)
+    eye = np.eye(6)
+    for _ in range(iterations):
+        frames = robot.fk(q)
+        e = pose_error(T, frames[..., 7, :, :] @ robot.flange_to_palm)
+        # limit the step so that a far target cannot throw the arm around
+        n = np.linalg.norm(e, axis=-1, keepdims=True)
+        e = e * np.minimum(1.0, 0.1 / np.maximum(n, 1e-12))
+        J = robot.jacobian(q, frames)
+        JJt = J @ np.swapaxes(J, -1, -2) + lam2 * eye
+        dq = np.swapaxes(J, -1, -2) @ np.linalg.solve(JJt, e[..., None])
+        q = np.clip(q + dq[..., 0], robot.lower, robot.upper)
+    return q
