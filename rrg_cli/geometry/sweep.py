@@ -1,0 +1,348 @@
+"""Geometric WRT simulation (App. C), vectorised over many relative object poses.
+
+The hand is its labelled point set (:mod:`rrg_cli.geometry.hand`). A WRT is broken into
+rotations about the palm centre, translations, and finger closings (Fig. C-2). Every motion
+is cut into straight chords, and each hand point's chord is a ray cast with embree against
+the object placed at every relative pose ``r = e⁻¹·w`` (§3.8.1: the observation depends only
+on r, so one simulation of τ(e₀) over the grid gives all of Ω). The arm stops at the first
+contact, sensed or not; then each finger closes until it touches or reaches its limit.
+
+Everything is expressed in the frame of the estimate e (the object frame at e): a cell with
+relative pose r holds the object at r, and a point p of that object frame sits at
+``pose.apply(r, p)`` in the e-frame.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import trimesh
+from embreex import rtcore_scene
+from embreex.mesh_construction import TriangleMesh
+
+from ..core.pose import axis_angle, rodrigues, rpy_matrix, se3
+from .hand import HandModel, finger_points, hand_points
+
+ROTATION_STEP = 0.15  # rad per chord when the palm turns (points ≤ 0.2 m out: ≤ 0.6 mm sagitta)
+FINGER_STEP = 0.15  # rad per chord while a finger closes (tip sagitta ≈ 0.4 mm)
+
+
+class ObjectScene:
+    """An embree scene of one mesh in its object frame, with face normals and bounds."""
+
+    def __init__(self, mesh: trimesh.Trimesh):
+        self.mesh = mesh
+        # grown a little so that grazing chords (exactly on a face plane) still reach embree
+        self.lo = (mesh.bounds[0] - 1e-4).astype(np.float32)
+        self.hi = (mesh.bounds[1] + 1e-4).astype(np.float32)
+        self.face_normals = np.asarray(mesh.face_normals, dtype=np.float32)
+        self._scene = rtcore_scene.EmbreeScene()
+        TriangleMesh(
+            scene=self._scene,
+            vertices=np.ascontiguousarray(mesh.vertices, dtype=np.float32),
+            indices=np.ascontiguousarray(mesh.faces, dtype=np.int32),
+        )
+        self.rays_cast = 0
+        self.ray_seconds = 0.0
+        self.record: list | None = None  # set to [] to keep every batch (for the bench)
+
+    def cast(self, origins: np.ndarray, dirs: np.ndarray, lengths: np.ndarray):
+        """First hits of rays. origins, dirs (unit): (k, 3) float32; lengths: (k,) -> (tri (k,), t (k,))."""
+        if len(origins) == 0:
+            return np.zeros(0, np.int32), np.zeros(0, np.float32)
+        o = np.ascontiguousarray(origins, dtype=np.float32)
+        d = np.ascontiguousarray(dirs, dtype=np.float32)
+        L = np.ascontiguousarray(lengths, dtype=np.float32)
+        if self.record is not None:
+            self.record.append((o, d, L))
+        t0 = time.perf_counter()
+        out = self._scene.run(o, d, dists=L.copy(), output=1)
+        self.ray_seconds += time.perf_counter() - t0
+        self.rays_cast += len(o)
+        return out["primID"], out["tfar"]
+
+    def replay_seconds(self) -> float:
+        """Time embree alone takes to cast every recorded batch again."""
+        t0 = time.perf_counter()
+        for o, d, L in self.record or []:
+            self._scene.run(o, d, dists=L.copy(), output=1)
+        return time.perf_counter() - t0
+
+
+@dataclass(frozen=True)
+class Chord:
+    """One straight piece of palm motion: palm poses (4, 4) at its start and end, e-frame."""
+
+    start: np.ndarray
+    end: np.ndarray
+    segment: int  # which waypoint-to-waypoint segment it belongs to
+    rotation: bool
+
+
+def waypoint_matrices(waypoints) -> np.ndarray:
+    """Palm poses of WRT waypoints (objects with ``xyz``/``rpy``) in the object frame -> (n, 4, 4)."""
+    return np.stack([se3(rpy_matrix(w.rpy), w.xyz) for w in waypoints])
+
+
+def arm_chords(poses: np.ndarray) -> list[Chord]:
+    """Split a waypoint sequence into rotate-then-translate chords (App. C, Fig. C-2)."""
+    chords: list[Chord] = []
+    for i in range(1, len(poses)):
+        a, b = poses[i - 1], poses[i]
+        axis, angle = axis_angle(a[:3, :3].T @ b[:3, :3])
+        n_rot = int(np.ceil(angle / ROTATION_STEP)) if angle > 1e-6 else 0
+        prev = a
+        for j in range(1, n_rot + 1):
+            R = a[:3, :3] @ rodrigues(axis, angle * j / n_rot)
+            cur = se3(R, a[:3, 3])
+            chords.append(Chord(prev, cur, i - 1, True))
+            prev = cur
+        end = se3(b[:3, :3], b[:3, 3])
+        if np.linalg.norm(b[:3, 3] - a[:3, 3]) > 1e-9:
+            chords.append(Chord(prev, end, i - 1, False))
+    return chords
+
+
+def _to_cells(cells: np.ndarray, pts: np.ndarray):
+    """e-frame points into each cell's object frame. cells (m, 3), pts (m|1, k, 3) -> (m, k, 3) f32."""
+    c = np.cos(cells[:, 2]).astype(np.float32)[:, None]
+    s = np.sin(cells[:, 2]).astype(np.float32)[:, None]
+    dx = pts[..., 0] - cells[:, 0, None].astype(np.float32)
+    dy = pts[..., 1] - cells[:, 1, None].astype(np.float32)
+    out = np.empty(np.broadcast_shapes(dx.shape) + (3,), np.float32)
+    out[..., 0] = c * dx + s * dy
+    out[..., 1] = -s * dx + c * dy
+    out[..., 2] = pts[..., 2]
+    return out
+
+
+def _vec_to_cells(cells: np.ndarray, vec: np.ndarray):
+    """Rotate e-frame vectors into each cell's object frame. (m, 3), (m|1, k, 3) -> (m, k, 3)."""
+    c = np.cos(cells[:, 2]).astype(np.float32)[:, None]
+    s = np.sin(cells[:, 2]).astype(np.float32)[:, None]
+    out = np.empty(np.broadcast_shapes(vec[..., 0].shape, c.shape) + (3,), np.float32)
+    out[..., 0] = c * vec[..., 0] + s * vec[..., 1]
+    out[..., 1] = -s * vec[..., 0] + c * vec[..., 1]
+    out[..., 2] = vec[..., 2]
+    return out
+
+
+def _from_cells(cells: np.ndarray, pts: np.ndarray, vectors: bool = False):
+    """Object-frame points (or vectors) of each cell back into the e-frame. (m, 3), (m, 3)."""
+    c, s = np.cos(cells[:, 2]), np.sin(cells[:, 2])
+    out = np.empty_like(pts, dtype=np.float64)
+    out[:, 0] = c * pts[:, 0] - s * pts[:, 1] + (0 if vectors else cells[:, 0])
+    out[:, 1] = s * pts[:, 0] + c * pts[:, 1] + (0 if vectors else cells[:, 1])
+    out[:, 2] = pts[:, 2]
+    return out
+
+
+def _near_box(cells, centre_a, centre_b, radius, lo, hi):
+    """Cells where a sphere of ``radius`` swept from centre_a to centre_b (e-frame, (3,)) can
+    touch the object's bounding box. -> (m,) bool. Conservative: tests the segment's bounding
+    box in each cell's frame against the object box grown by the radius."""
+    pa = _to_cells(cells, centre_a[None, None, :].astype(np.float32))[:, 0]
+    pb = _to_cells(cells, centre_b[None, None, :].astype(np.float32))[:, 0]
+    smin = np.minimum(pa, pb) - radius
+    smax = np.maximum(pa, pb) + radius
+    return np.all((smax >= lo) & (smin <= hi), axis=1)
+
+
+def _cast(scene: ObjectScene, oa: np.ndarray, dv: np.ndarray):
+    """Cast chords given in the cells' object frames. oa, dv: (m, k, 3) start and displacement.
+
+    Only chords whose bounding box meets the object's are handed to embree. Returns
+    (tri (m, k) int, t (m, k) fraction of the chord, inf where nothing was hit).
+    """
+    m, k = oa.shape[:2]
+    ob = oa + dv
+    lo, hi = scene.lo, scene.hi
+    maybe = np.all((np.maximum(oa, ob) >= lo) & (np.minimum(oa, ob) <= hi), axis=2)
+    length = np.sqrt(np.einsum("...i,...i->...", dv, dv))
+    maybe &= length > 1e-7
+    tri = np.full((m, k), -1, np.int32)
+    t = np.full((m, k), np.inf, np.float32)
+    idx = np.flatnonzero(maybe.ravel())
+    if len(idx):
+        L = length.ravel()[idx]
+        dirs = dv.reshape(-1, 3)[idx] / L[:, None]
+        hit_tri, hit_d = scene.cast(oa.reshape(-1, 3)[idx], dirs, L)
+        hit = hit_tri >= 0
+        tri.ravel()[idx[hit]] = hit_tri[hit]
+        t.ravel()[idx[hit]] = hit_d[hit] / L[hit]
+    return tri, t
+
+
+def _first_hits(scene, tri, t, oa, dv):
+    """Per cell: earliest hit among its points. -> (has (m,), t (m,), point (m,), pos (m,3), nrm (m,3)) object frame."""
+    point = np.argmin(t, axis=1)
+    rows = np.arange(len(t))
+    tmin = t[rows, point]
+    has = np.isfinite(tmin)
+    pos = oa[rows, point] + np.where(has, tmin, 0)[:, None] * dv[rows, point]
+    faces = tri[rows, point]
+    nrm = np.zeros((len(t), 3), np.float32)
+    nrm[has] = scene.face_normals[faces[has]]
+    # a scan's faces may point either way: the contact normal faces back along the motion
+    flip = np.einsum("ij,ij->i", nrm, dv[rows, point]) > 0
+    nrm[flip] *= -1
+    return has, tmin, point, pos, nrm
+
+
+def _interp_pose(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Palm poses a fraction t (m,) along the chord a→b (position lerp, rotation slerp). -> (m, 4, 4)."""
+    axis, angle = axis_angle(a[:3, :3].T @ b[:3, :3])
+    out = np.tile(np.eye(4), (len(t), 1, 1))
+    out[:, :3, 3] = a[:3, 3] + t[:, None] * (b[:3, 3] - a[:3, 3])
+    if angle < 1e-9:
+        out[:, :3, :3] = a[:3, :3]
+    else:
+        for i, ti in enumerate(t):  # only the cells that stopped on this chord
+            out[i, :3, :3] = a[:3, :3] @ rodrigues(axis, angle * float(ti))
+    return out
+
+
+@dataclass
+class SweepResult:
+    """Per cell, what τ(e) does to the object at relative pose r (all in the e-frame).
+
+    Stage 0 is the arm's guarded move; stage 1 + k is finger k closing.
+    contact_point: (m, 1 + f) int, index of the touching hand point (-1: no contact);
+    contact_pos, contact_nrm: (m, 1 + f, 3) position and outward object normal;
+    stop_pose: (m, 4, 4) palm pose where the arm stopped; stop_chord: (m,) int (-1: reached
+    the end); finger_angle: (m, f).
+    """
+
+    cells: np.ndarray
+    stop_pose: np.ndarray
+    stop_chord: np.ndarray
+    contact_point: np.ndarray
+    contact_pos: np.ndarray
+    contact_nrm: np.ndarray
+    finger_angle: np.ndarray
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def reached_end(self) -> np.ndarray:
+        return self.stop_chord < 0
+
+
+def simulate(
+    scene: ObjectScene,
+    hand: HandModel,
+    waypoints: np.ndarray,
+    spread: float,
+    close: bool,
+    open_angle: float,
+    cells: np.ndarray,
+) -> SweepResult:
+    """Simulate one WRT, given as palm poses ``waypoints`` (n, 4, 4) in the e-frame, against
+    the object at every relative pose in ``cells`` (m, 3)."""
+    t_start = time.perf_counter()
+    cells = np.asarray(cells, dtype=np.float64)
+    m, F = len(cells), hand.n_fingers
+    opened = np.full(F, open_angle)
+    local = hand_points(hand, spread, opened)  # (n, 3) palm frame
+    reach = float(np.max(np.linalg.norm(local, axis=1))) + 1e-3
+    point_finger = hand.point_finger
+
+    stop_chord = np.full(m, -1, np.int32)
+    contact_point = np.full((m, 1 + F), -1, np.int16)
+    contact_pos = np.zeros((m, 1 + F, 3), np.float32)
+    contact_nrm = np.zeros((m, 1 + F, 3), np.float32)
+    stop_pose = np.broadcast_to(waypoints[-1], (m, 4, 4)).copy()
+    active = np.ones(m, bool)
+
+    chords = arm_chords(waypoints)
+    for ci, ch in enumerate(chords):
+        idx = np.flatnonzero(active)
+        if not len(idx):
+            break
+        near = _near_box(cells[idx], ch.start[:3, 3], ch.end[:3, 3], reach, scene.lo, scene.hi)
+        idx = idx[near]
+        if not len(idx):
+            continue
+        pa = local @ ch.start[:3, :3].T + ch.start[:3, 3]
+        pb = local @ ch.end[:3, :3].T + ch.end[:3, 3]
+        oa = _to_cells(cells[idx], pa[None].astype(np.float32))
+        dv = _vec_to_cells(cells[idx], (pb - pa)[None].astype(np.float32))
+        tri, t = _cast(scene, oa, dv)
+        has, tmin, point, pos, nrm = _first_hits(scene, tri, t, oa, dv)
+        if not has.any():
+            continue
+        hit = idx[has]
+        active[hit] = False
+        stop_chord[hit] = ci
+        contact_point[hit, 0] = point[has]
+        contact_pos[hit, 0] = _from_cells(cells[hit], pos[has])
+        contact_nrm[hit, 0] = _from_cells(cells[hit], nrm[has], vectors=True)
+        stop_pose[hit] = _interp_pose(ch.start, ch.end, tmin[has].astype(np.float64))
+
+    finger_angle = np.tile(opened, (m, 1)).astype(np.float32)
+    if close:
+        _close_fingers(scene, hand, spread, open_angle, cells, stop_pose, contact_point,
+                       contact_pos, contact_nrm, finger_angle, point_finger)
+    return SweepResult(
+        cells=cells,
+        stop_pose=stop_pose.astype(np.float32),
+        stop_chord=stop_chord,
+        contact_point=contact_point,
+        contact_pos=contact_pos,
+        contact_nrm=contact_nrm,
+        finger_angle=finger_angle,
+        stats={"seconds": time.perf_counter() - t_start, "chords": len(chords)},
+    )
+
+
+def _cell_frames(cells: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """Palm poses (m, 4, 4) in the e-frame seen from each cell's object frame: T(r)⁻¹·P. -> (m, 4, 4) f32."""
+    c, s = np.cos(cells[:, 2]), np.sin(cells[:, 2])
+    inv = np.zeros((len(cells), 4, 4))
+    inv[:, 0, 0], inv[:, 0, 1], inv[:, 1, 0], inv[:, 1, 1] = c, s, -s, c
+    inv[:, 2, 2] = inv[:, 3, 3] = 1.0
+    inv[:, 0, 3] = -(c * cells[:, 0] + s * cells[:, 1])
+    inv[:, 1, 3] = -(-s * cells[:, 0] + c * cells[:, 1])
+    return (inv @ poses).astype(np.float32)
+
+
+def _close_fingers(scene, hand, spread, open_angle, cells, stop_pose, contact_point,
+                   contact_pos, contact_nrm, finger_angle, point_finger):
+    """Close each finger from ``open_angle`` in chords until it touches (§3.8.3: each finger is
+    its own sub-action, with the palm held at the stop pose)."""
+    m = len(cells)
+    q_max = hand.config.links.max_angle
+    n_steps = max(1, int(np.ceil((q_max - open_angle) / FINGER_STEP)))
+    qs = np.linspace(open_angle, q_max, n_steps + 1)
+    frames = _cell_frames(cells, stop_pose)  # palm in each cell's object frame
+    R, T = frames[:, :3, :3], frames[:, :3, 3]
+    for k in range(hand.n_fingers):
+        local = finger_points(hand, k, spread, qs).astype(np.float32)  # (steps + 1, p, 3)
+        first_index = np.flatnonzero(point_finger == k)[0]
+        # a finger that made the arm's first contact is already pressed against the object
+        moving = (contact_point[:, 0] < 0) | (point_finger[np.maximum(contact_point[:, 0], 0)] != k)
+        live = np.flatnonzero(moving)
+        finger_angle[live, k] = q_max
+        for j in range(n_steps):
+            if not len(live):
+                break
+            a, b = local[j], local[j + 1]
+            centre = 0.5 * (a.mean(0) + b.mean(0))
+            radius = float(np.max(np.linalg.norm(np.concatenate([a, b]) - centre, axis=1))) + 1e-3
+            cc = np.einsum("mij,j->mi", R[live], centre) + T[live]
+            near = live[np.all((cc + radius >= scene.lo) & (cc - radius <= scene.hi), axis=1)]
+            if not len(near):
+                continue
+            Rn = R[near].transpose(0, 2, 1)
+            oa = a[None] @ Rn + T[near][:, None, :]
+            dv = (b - a)[None] @ Rn
+            tri, t = _cast(scene, oa, dv)
+            has, tmin, point, pos, nrm = _first_hits(scene, tri, t, oa, dv)
+            if has.any():
+                hit = near[has]
+                finger_angle[hit, k] = qs[j] + tmin[has] * (qs[j + 1] - qs[j])
+                contact_point[hit, 1 + k] = first_index + point[has]
+                contact_pos[hit, 1 + k] = _from_cells(cells[hit], pos[has])
+                contact_nrm[hit, 1 + k] = _from_cells(cells[hit], nrm[has], vectors=True)
+                live = np.setdiff1d(live, hit, assume_unique=True)
