@@ -1,0 +1,70 @@
+"""Ω by relative-pose invariance (§3.8.1, Fig. 3-4)."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from rrg_cli.core import pose
+from rrg_cli.core.hand_config import load_hand
+from rrg_cli.core.object_config import GridSpec, WRTConfig
+from rrg_cli.geometry import sweep
+from rrg_cli.geometry.hand import hand_model
+from rrg_cli.wrt.omega import compute_omega, grid_poses
+
+
+@pytest.fixture(scope="module")
+def setup():
+    hand = hand_model(load_hand())
+    box = trimesh.creation.box([0.10, 0.06, 0.12])
+    box.apply_translation([0, 0, 0.06])
+    wrt = WRTConfig(
+        name="grasp", kind="goal", spread=0.3, close=True,
+        waypoints=[{"xyz": [-0.05, 0.0, 0.45], "rpy": [np.pi, 0, 0.2]},
+                   {"xyz": [0.0, 0.0, 0.30], "rpy": [np.pi, 0, 0.0]},
+                   {"xyz": [0.0, 0.0, 0.14], "rpy": [np.pi, 0, 0.0]}],
+    )
+    grid = GridSpec(shape=(7, 7, 5), spacing=(0.02, 0.02, 0.2))
+    return hand, sweep.ObjectScene(box), wrt, grid
+
+
+def test_grid_poses_are_world_aligned_around_the_centre():
+    grid = GridSpec(shape=(3, 3, 3), spacing=(0.01, 0.02, 0.1))
+    p = grid_poses(grid, [1.0, 2.0, 0.5])
+    assert p.shape == (27, 3)
+    np.testing.assert_allclose(p[13], [1.0, 2.0, 0.5])
+    np.testing.assert_allclose(p[0], [0.99, 1.98, 0.4])
+
+
+def test_omega_from_e0_equals_direct_simulation_at_another_estimate(setup):
+    hand, scene, wrt, grid = setup
+    e0 = np.array([0.02, -0.01, 0.1])
+    table = compute_omega(scene, hand, wrt, e0, grid)
+    assert (table.contact_point[:, 0] >= 0).any() and (table.contact_point[:, 1:] >= 0).any()
+    wps = sweep.waypoint_matrices(wrt.waypoints)
+    e_other = np.array([-0.13, 0.27, -1.1])
+    for cell in [0, 60, 122, 170, 244]:
+        r = table.cells[cell]
+        w_other = pose.compose(e_other, r)
+        # τ(e') in the world, the object at w' in the world: no invariance used
+        world_wps = pose.matrix(e_other) @ wps
+        direct = sweep.simulate(scene, hand, world_wps, wrt.spread, wrt.close, wrt.open_angle, w_other[None])
+        np.testing.assert_array_equal(direct.contact_point[0], table.contact_point[cell])
+        has = table.contact_point[cell] >= 0
+        np.testing.assert_allclose(direct.contact_pos[0][has], pose.apply(e_other, table.contact_pos[cell][has]), atol=2e-4)
+        np.testing.assert_allclose(direct.contact_nrm[0][has], pose.rotate(e_other, table.contact_nrm[cell][has]), atol=2e-4)
+        np.testing.assert_allclose(direct.finger_angle[0], table.finger_angle[cell], atol=2e-3)
+        np.testing.assert_allclose(direct.stop_pose[0], pose.matrix(e_other) @ table.stop_pose[cell], atol=2e-4)
+
+
+def test_pads_report_their_centre_and_tips_the_contact(setup):
+    hand, scene, wrt, grid = setup
+    table = compute_omega(scene, hand, wrt, np.zeros(3), grid)
+    sensed = table.sensor >= 0
+    kinds = hand.sensor_kind[np.maximum(table.sensor, 0)]
+    tip = sensed & (kinds == 0)
+    pad = sensed & (kinds == 1)
+    assert tip.any() and pad.any()
+    np.testing.assert_allclose(table.reported_pos[tip], table.contact_pos[tip])
+    # a pad's reported location is its centre: within a pad's size of the true contact, not on it
+    d = np.linalg.norm(table.reported_pos[pad] - table.contact_pos[pad], axis=1)
+    assert np.all(d < 0.06) and np.any(d > 1e-3)
