@@ -31,7 +31,7 @@ collision:
   - {kind: capsule, link: 5, a: [0.0, 0.0, -0.04], b: [0.0, 0.0, 0.04], radius: 0.05}   # wrist
   - {kind: capsule, link: 7, a: [0.0, 0.0, -0.05], b: [0.0, 0.0, 0.055], radius: 0.045}  # wrist end + hand adapter
 home: [0.0, 0.4, 0.0, 2.2, 0.0, 0.5, 0.0]
-ik: {sweep_joint: 2, sweep_step: 0.1, tolerance: 1.0e-6}
+ik: {sweep_joint: 2, sweep_step: 0.2, tolerance: 1.0e-6}
 trajectory:
   step: 0.02
   rot_step: 0.1
@@ -42,6 +42,5 @@ trajectory:
   max_start_relax: 0.5
   dls_iterations: 8
   dls_damping: 0.02
-  path_tolerance: 0.01
   max_joint_step: 0.3
 feasibility: {arm_clearance: 0.01, finger_allowance: 0.01}

@@ -109,7 +109,6 @@ class TrajectoryConfig(Strict):
     )
     dls_iterations: int = Field(8, ge=0)
     dls_damping: float = Field(0.02, gt=0)
-    path_tolerance: float = Field(0.01, gt=0, description="m; a subgoal worse than this keeps joint interpolation")
     max_joint_step: float = Field(0.3, gt=0, description="rad between consecutive subgoals")
 
 

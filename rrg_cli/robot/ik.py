@@ -55,11 +55,11 @@ def wrap_into_limits(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tup
     return w, np.all(w <= upper + 1e-9, axis=-1)
 
 
-def sweep_values(robot: Robot, extra: np.ndarray | None = None) -> np.ndarray:
-    """Joint-3 samples over its range, step ``ik.sweep_step``; ``extra`` (k,) prepended. -> (s,)."""
+def sweep_values(robot: Robot, extra: np.ndarray | None = None, refine: int = 1) -> np.ndarray:
+    """Joint-3 samples over its range, step ``ik.sweep_step / refine``; ``extra`` (k,) prepended. -> (s,)."""
     j = robot.config.ik.sweep_joint
     lo, hi = robot.lower[j], robot.upper[j]
-    n = int(np.floor((hi - lo) / robot.config.ik.sweep_step)) + 1
+    n = int(np.floor((hi - lo) * refine / robot.config.ik.sweep_step)) + 1
     grid = np.linspace(lo, hi, n)
     if extra is None:
         return grid
@@ -154,23 +154,32 @@ def ik_candidates(robot: Robot, T: np.ndarray, q3: np.ndarray) -> tuple[np.ndarr
     reached = reached.reshape(batch + (2 * s * 4,))
 
     q, inside = wrap_into_limits(theta - off, robot.lower, robot.upper)
-    pose = robot.palm_pose(q)
-    perr = np.linalg.norm(pose[..., :3, 3] - T[..., None, :3, 3], axis=-1)
-    rerr = np.linalg.norm(pose[..., :3, :3] - T[..., None, :3, :3], axis=(-2, -1))
+    # FK-verify only the real solutions (degenerate branches fail here)
+    idx = np.nonzero(reached)
+    Tt = np.broadcast_to(T[..., None, :, :], batch + (theta.shape[-2], 4, 4))[idx]
+    pose = robot.palm_pose(q[idx])
     tol = robot.config.ik.tolerance
-    exact = (perr < tol) & (rerr < tol)
-    return q, reached & exact, reached & exact & inside
+    good = (np.linalg.norm(pose[:, :3, 3] - Tt[:, :3, 3], axis=-1) < tol) & (
+        np.linalg.norm(pose[:, :3, :3] - Tt[:, :3, :3], axis=(-2, -1)) < tol
+    )
+    exact = np.zeros(reached.shape, bool)
+    exact[idx] = good
+    return q, exact, exact & inside
 
 
 def solve_ik(robot: Robot, T: np.ndarray, seed: np.ndarray | None = None) -> np.ndarray | None:
     """A joint configuration within limits whose palm pose is T, nearest the seed, or None.
 
     Redundancy is resolved by taking, over the joint-3 sweep (which includes the seed's own
-    joint 3), the solution closest to ``seed`` (default: the home configuration).
+    joint 3, so a seed that solves T is returned exactly), the solution closest to ``seed``
+    (default: the home configuration).
     T: (4, 4) world palm pose; seed: (7,) -> (7,) or None.
     """
     seed = robot.home if seed is None else np.asarray(seed, float)
     q, _, ok = ik_candidates(robot, T, sweep_values(robot, seed[2:3]))
+    if not ok.any():
+        # poses reachable only in a narrow joint-3 window: one finer sweep before giving up
+        q, _, ok = ik_candidates(robot, T, sweep_values(robot, seed[2:3], refine=5))
     if not ok.any():
         return None
     q = q[ok]

@@ -1,0 +1,217 @@
+"""F_τ(e): can the arm execute WRT τ at the object estimate e? (§3.8.2, App. B.2)
+
+Checks, in order: every waypoint has an IK solution within the joint limits (an unreachable
+start may slide towards the next waypoint, B.2.3); a consistent chain of joint waypoints
+exists (B.2.1/B.2.2); along the Cartesian-interpolated joint path (B.2.4) neither the arm
+nor the hand hits the table (python-fcl). The object itself is ignored, as in §3.8.2: it can
+only stop the motion short, which Ω models.
+"""
+
+from __future__ import annotations
+
+import time
+import weakref
+from dataclasses import dataclass, field
+
+import fcl
+import numpy as np
+
+from ..core.object_config import WRTConfig
+from ..core.pose import rpy_matrix, se3
+from ..core.robot_config import Box, Capsule
+from ..geometry.hand import link_frames
+from .trajectory import JointPath, cartesian_path, consistent_chains, relax_start, waypoint_solutions, wrt_world_poses
+from .wam import Robot
+
+PALM_FRAME = 8  # index of the palm in the stacked frames (DH frames 0..7, then the palm)
+CLASS_ARM, CLASS_PALM, CLASS_FINGER = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class Feasibility:
+    """Result of :func:`feasible`.
+
+    joints: (n, 7) the consistent joint waypoints ((0, 7) when infeasible); path: the
+    Cartesian-interpolated joint subgoals for execution ((0, 7) when infeasible); poses: (n, 4, 4)
+    the waypoints actually used (the start may have been relaxed); start_relaxed: fraction
+    of the first segment the start slid (0 if not).
+    """
+
+    ok: bool
+    reason: str
+    joints: np.ndarray
+    seconds: float
+    path: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
+    poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4)))
+    start_relaxed: float = 0.0
+
+
+@dataclass(frozen=True)
+class Primitive:
+    """A collision shape on frame ``frame`` (0..7 DH, 8 palm): local pose, AABB half-extents."""
+
+    name: str
+    frame: int
+    local: np.ndarray  # (4, 4)
+    half: np.ndarray  # (3,) half-extents of a box bounding the shape in its own frame
+    geometry: object  # fcl geometry
+    cls: int
+
+
+def _axis_frame(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """4×4 at the midpoint of a–b whose z axis points from a to b."""
+    z = b - a
+    n = np.linalg.norm(z)
+    z = z / n if n > 1e-12 else np.array([0.0, 0.0, 1.0])
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return se3(np.stack([x, np.cross(z, x), z], axis=1), 0.5 * (a + b))
+
+
+def capsule(name: str, frame: int, a, b, radius: float, cls: int) -> Primitive:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    length = float(np.linalg.norm(b - a))
+    return Primitive(
+        name, frame, _axis_frame(a, b), np.array([radius, radius, 0.5 * length + radius]),
+        fcl.Capsule(radius, max(length, 1e-6)), cls,
+    )
+
+
+def box(name: str, frame: int, local: np.ndarray, size, cls: int) -> Primitive:
+    size = np.asarray(size, float)
+    return Primitive(name, frame, local, 0.5 * size, fcl.Box(*size), cls)
+
+
+def arm_primitives(robot: Robot) -> list[Primitive]:
+    """The arm's collision shapes from ``configs/robot.yaml`` and the palm box of the hand."""
+    out = []
+    for k, c in enumerate(robot.config.collision):
+        name = f"link{c.link}_{c.kind}{k}"
+        if isinstance(c, Capsule):
+            out.append(capsule(name, c.link, c.a, c.b, c.radius, CLASS_ARM))
+        elif isinstance(c, Box):
+            out.append(box(name, c.link, se3(rpy_matrix(c.rpy), c.xyz), c.size, CLASS_ARM))
+    palm = robot.hand.config.palm
+    hx, hy = palm.half_extent
+    out.append(box("palm", PALM_FRAME, se3(np.eye(3), (0, 0, -0.5 * palm.depth)), (2 * hx, 2 * hy, palm.depth), CLASS_PALM))
+    return out
+
+
+def finger_primitives(robot: Robot, spread: float, angle: float) -> list[Primitive]:
+    """Capsules along each finger's links at the WRT's spread and open angle (palm frame)."""
+    hand = robot.hand
+    links = hand.config.links
+    r = 0.5 * max(links.width, links.thickness)
+    out = []
+    for k, f in enumerate(hand.config.fingers):
+        fr = link_frames(hand, k, spread, np.array([angle]))
+        for part, length in (("proximal", links.proximal_length), ("distal", links.distal_length)):
+            o, a, _ = fr[part]
+            out.append(capsule(f"{f.name}_{part}", PALM_FRAME, o[0], o[0] + length * a[0], r, CLASS_FINGER))
+    return out
+
+
+class TableChecker:
+    """Table-vs-robot collision along joint paths: numpy AABB culling, fcl narrow phase."""
+
+    def __init__(self, robot: Robot):
+        self.robot = robot
+        self.arm = arm_primitives(robot)
+        t = robot.config.table
+        f = robot.config.feasibility
+        bottom = t.top_z - t.thickness
+        # per class, how high the forbidden box reaches: arm keeps a clearance, fingers may press in
+        tops = {CLASS_ARM: t.top_z + f.arm_clearance, CLASS_PALM: t.top_z, CLASS_FINGER: t.top_z - f.finger_allowance}
+        self.table_lo, self.table_hi, self.table_obj = {}, {}, {}
+        for cls, top in tops.items():
+            lo = np.array([t.x[0], t.y[0], bottom])
+            hi = np.array([t.x[1], t.y[1], top])
+            self.table_lo[cls], self.table_hi[cls] = lo, hi
+            self.table_obj[cls] = fcl.CollisionObject(fcl.Box(*(hi - lo)), fcl.Transform(0.5 * (lo + hi)))
+        self._request = fcl.CollisionRequest()
+        self._fingers: dict[tuple[float, float], list[Primitive]] = {}
+
+    def fingers(self, spread: float, angle: float) -> list[Primitive]:
+        key = (round(float(spread), 6), round(float(angle), 6))
+        if key not in self._fingers:
+            self._fingers[key] = finger_primitives(self.robot, spread, angle)
+        return self._fingers[key]
+
+    def first_hit(self, q: np.ndarray, spread: float = 0.0, angle: float = 0.0) -> tuple[int, str] | None:
+        """First (subgoal index, shape name) touching the table along q: (m, 7), or None."""
+        prims = self.arm + self.fingers(spread, angle)
+        f = self.robot.fk(q)
+        frames = np.concatenate([f, (f[:, 7] @ self.robot.flange_to_palm)[:, None]], axis=1)  # (m, 9, 4, 4)
+        idx = np.array([p.frame for p in prims])
+        local = np.stack([p.local for p in prims])
+        half = np.stack([p.half for p in prims])
+        cls = np.array([p.cls for p in prims])
+        world = frames[:, idx] @ local  # (m, P, 4, 4)
+        centre = world[..., :3, 3]
+        ext = np.einsum("mpij,pj->mpi", np.abs(world[..., :3, :3]), half)
+        lo = np.stack([self.table_lo[c] for c in cls])
+        hi = np.stack([self.table_hi[c] for c in cls])
+        overlap = np.all((centre - ext <= hi) & (centre + ext >= lo), axis=-1)  # (m, P)
+        for m, p in zip(*np.nonzero(overlap)):
+            obj = fcl.CollisionObject(prims[p].geometry, fcl.Transform(world[m, p, :3, :3], world[m, p, :3, 3]))
+            if fcl.collide(obj, self.table_obj[cls[p]], self._request, fcl.CollisionResult()):
+                return int(m), prims[p].name
+        return None
+
+
+_checkers: "weakref.WeakKeyDictionary[Robot, TableChecker]" = weakref.WeakKeyDictionary()
+
+
+def table_checker(robot: Robot) -> TableChecker:
+    """The robot's (cached) :class:`TableChecker`."""
+    if robot not in _checkers:
+        _checkers[robot] = TableChecker(robot)
+    return _checkers[robot]
+
+
+def _fail(reason: str, t0: float, poses=None) -> Feasibility:
+    return Feasibility(
+        False, reason, np.zeros((0, 7)), time.perf_counter() - t0,
+        poses=np.zeros((0, 4, 4)) if poses is None else poses,
+    )
+
+
+def feasible_poses(robot: Robot, poses: np.ndarray, spread: float = 0.0, open_angle: float = 0.0) -> Feasibility:
+    """F for palm waypoints given directly in the world. poses: (n, 4, 4)."""
+    t0 = time.perf_counter()
+    poses = np.asarray(poses, float)
+    sols = waypoint_solutions(robot, poses)
+    missing = sols.unreachable()
+    relaxed = 0.0
+    if missing and missing[0] == 0 and 1 not in missing:
+        r = relax_start(robot, poses)
+        if r is not None:
+            poses, relaxed = r
+            sols = waypoint_solutions(robot, poses)
+            missing = sols.unreachable()
+    if missing:
+        i = missing[0]
+        why = "only outside the joint limits" if sols.reached[i].any() else "out of reach"
+        return _fail(f"waypoint {i} is {why}", t0, poses)
+
+    checker = table_checker(robot)
+    reason = "no consistent chain of joint waypoints (App. B.2.1)"
+    for chain in consistent_chains(robot, poses, sols):
+        path: JointPath = cartesian_path(robot, poses, chain)
+        if not path.continuous:
+            reason = "the Cartesian path between consistent waypoints needs a joint jump (App. B.2.4)"
+            continue
+        hit = checker.first_hit(path.q, spread, open_angle)
+        if hit is not None:
+            m, name = hit
+            k = int(path.segment[m])
+            reason = f"'{name}' hits the table between waypoints {k} and {k + 1}"
+            continue
+        return Feasibility(True, "feasible", chain, time.perf_counter() - t0, path=path.q, poses=poses, start_relaxed=relaxed)
+    return _fail(reason, t0, poses)
+
+
+def feasible(robot: Robot, wrt: WRTConfig, e) -> Feasibility:
+    """F_τ(e) for WRT τ at the object estimate e = (x, y, θ)."""
+    return feasible_poses(robot, wrt_world_poses(wrt, e), wrt.spread, wrt.open_angle)

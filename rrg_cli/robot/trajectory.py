@@ -1,0 +1,213 @@
+"""From a WRT at an object estimate to a joint path (App. B.1–B.2).
+
+τ(e): the WRT's object-relative palm waypoints placed in the world at e (B.1). Consistent
+waypoints (B.2.1/B.2.2): each waypoint's IK solution set Θ_i is generated in closed form
+(:mod:`.ik`), and a chain θ_1..θ_n is chosen by seeding each waypoint from the previous
+solution; two consecutive solutions are consistent when the FK of their joint-space midpoint
+is close to the Cartesian midpoint. An unreachable start may slide along the first segment
+towards the next, reachable waypoint (B.2.3). Between waypoints, closely spaced Cartesian
+subgoals are solved starting from the joint interpolation (B.2.4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterator
+
+import numpy as np
+
+from ..core.object_config import WRTConfig
+from ..core.pose import matrix, rpy_matrix, se3
+from .ik import ik_candidates, pose_error, refine_dls, rotation_error, sweep_values
+from .wam import Robot
+
+
+def wrt_world_poses(wrt: WRTConfig, e) -> np.ndarray:
+    """Palm poses τ(e) in the world for the object estimate e = (x, y, θ). -> (n, 4, 4)."""
+    local = np.stack([se3(rpy_matrix(w.rpy), w.xyz) for w in wrt.waypoints])
+    return matrix(np.asarray(e, float))[None] @ local
+
+
+# --- Cartesian interpolation ----------------------------------------------------------------
+
+def _log_rotation(R: np.ndarray) -> np.ndarray:
+    """Rotation vector of R. (3, 3) -> (3,)."""
+    return rotation_error(R, np.eye(3))
+
+
+def _exp_rotation(w: np.ndarray) -> np.ndarray:
+    """Rotation matrices of rotation vectors. (k, 3) -> (k, 3, 3)."""
+    th = np.linalg.norm(w, axis=-1)
+    k = w / np.where(th > 1e-12, th, 1.0)[:, None]
+    K = np.zeros(w.shape[:-1] + (3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+    s, c = np.sin(th)[:, None, None], np.cos(th)[:, None, None]
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
+def interpolate_poses(Ta: np.ndarray, Tb: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Straight-line position and geodesic rotation between two poses at fractions f.
+
+    Ta, Tb: (4, 4); f: (k,) in [0, 1] -> (k, 4, 4).
+    """
+    f = np.asarray(f, float)
+    w = _log_rotation(Ta[:3, :3].T @ Tb[:3, :3])
+    out = np.zeros((len(f), 4, 4))
+    out[:, :3, :3] = Ta[:3, :3] @ _exp_rotation(f[:, None] * w)
+    out[:, :3, 3] = (1.0 - f)[:, None] * Ta[:3, 3] + f[:, None] * Tb[:3, 3]
+    out[:, 3, 3] = 1.0
+    return out
+
+
+def subgoal_fractions(robot: Robot, Ta: np.ndarray, Tb: np.ndarray) -> np.ndarray:
+    """Fractions 0..1 spaced at most ``trajectory.step`` m and ``rot_step`` rad apart. -> (k,)."""
+    cfg = robot.config.trajectory
+    e = pose_error(Tb, Ta)
+    n = int(np.ceil(max(np.linalg.norm(e[:3]) / cfg.step, np.linalg.norm(e[3:]) / cfg.rot_step, 1.0)))
+    return np.linspace(0.0, 1.0, n + 1)
+
+
+def midpoint_consistent(robot: Robot, qa: np.ndarray, qb: np.ndarray, Ta: np.ndarray, Tb: np.ndarray) -> np.ndarray:
+    """B.2.2's test: FK of the joint midpoint vs the Cartesian midpoint of Ta and Tb.
+
+    qa: (..., 7), qb: (..., 7) -> (...,) bool.
+    """
+    cfg = robot.config.trajectory
+    mid = interpolate_poses(Ta, Tb, np.array([0.5]))[0]
+    e = pose_error(mid, robot.palm_pose(0.5 * (np.asarray(qa) + np.asarray(qb))))
+    return (np.linalg.norm(e[..., :3], axis=-1) <= cfg.consistency_position) & (
+        np.linalg.norm(e[..., 3:], axis=-1) <= cfg.consistency_rotation
+    )
+
+
+# --- waypoint solutions and consistent chains ------------------------------------------------
+
+@dataclass(frozen=True)
+class WaypointSolutions:
+    """Θ_i for every waypoint: ``q (n, K, 7)``, ``ok (n, K)``, ``reached (n, K)`` (ignoring limits)."""
+
+    q: np.ndarray
+    ok: np.ndarray
+    reached: np.ndarray
+
+    def unreachable(self) -> list[int]:
+        return [i for i in range(len(self.ok)) if not self.ok[i].any()]
+
+
+def waypoint_solutions(robot: Robot, poses: np.ndarray) -> WaypointSolutions:
+    """Closed-form IK solution sets of all waypoints in one call. poses: (n, 4, 4)."""
+    q, reached, ok = ik_candidates(robot, poses, sweep_values(robot, robot.home[2:3]))
+    return WaypointSolutions(q, ok, reached)
+
+
+def relax_start(robot: Robot, poses: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """B.2.3: slide an unreachable start along the first segment until it is reachable.
+
+    Uses the alternative the thesis suggests (the closest reachable point on the Cartesian
+    path towards the next waypoint) rather than an optimisation. Returns (poses with the
+    first replaced, fraction slid) or None when nothing within ``max_start_relax`` works.
+    """
+    limit = robot.config.trajectory.max_start_relax
+    if len(poses) < 2 or limit <= 0:
+        return None
+    f = np.linspace(0.0, limit, 11)[1:]
+    cand = interpolate_poses(poses[0], poses[1], f)
+    sweep = sweep_values(robot, robot.home[2:3])
+    for k in range(len(f)):  # nearest the intended start first; usually only a few are tried
+        if ik_candidates(robot, cand[k], sweep)[2].any():
+            out = poses.copy()
+            out[0] = cand[k]
+            return out, float(f[k])
+    return None
+
+
+def _diverse_order(q: np.ndarray, ref: np.ndarray, limit: int, min_sep: float = 0.5) -> list[int]:
+    """Indices of q (k, 7) nearest ref first, skipping near-duplicates, at most ``limit``."""
+    order = np.argsort(np.linalg.norm(q - ref, axis=-1))
+    chosen: list[int] = []
+    for i in order:
+        if all(np.linalg.norm(q[i] - q[j]) >= min_sep for j in chosen):
+            chosen.append(int(i))
+            if len(chosen) == limit:
+                break
+    return chosen
+
+
+def consistent_chains(robot: Robot, poses: np.ndarray, sols: WaypointSolutions) -> Iterator[np.ndarray]:
+    """Consistent joint waypoints θ_1..θ_n, most home-like start first. Yields (n, 7).
+
+    Each waypoint after the first is seeded from the previous solution: its candidates are
+    Θ_i plus the exact solutions at the previous joint 3, tried nearest first, and the first
+    passing :func:`midpoint_consistent` is kept.
+    """
+    cfg = robot.config.trajectory
+    starts = sols.q[0][sols.ok[0]]
+    for s in _diverse_order(starts, robot.home, cfg.start_tries):
+        chain = [starts[s]]
+        for i in range(1, len(poses)):
+            prev = chain[-1]
+            q_seed, _, ok_seed = ik_candidates(robot, poses[i], prev[2:3])
+            cand = np.concatenate([q_seed[ok_seed], sols.q[i][sols.ok[i]]])
+            near = np.argsort(np.linalg.norm(cand - prev, axis=-1))[: cfg.candidates_per_step]
+            good = midpoint_consistent(robot, np.broadcast_to(prev, cand[near].shape), cand[near], poses[i - 1], poses[i])
+            if not good.any():
+                break
+            chain.append(cand[near[np.argmax(good)]])
+        if len(chain) == len(poses):
+            yield np.stack(chain)
+
+
+# --- joint paths along the Cartesian path (B.2.4) ---------------------------------------------
+
+@dataclass(frozen=True)
+class JointPath:
+    """Subgoals along the Cartesian path through the waypoints.
+
+    q: (m, 7); segment: (m,) int, the waypoint segment of each subgoal (waypoint i's own
+    subgoal carries i - 1, the first 0); error: (m,) m, distance of the hand from the
+    Cartesian path; continuous: no joint moves more than ``max_joint_step`` between subgoals.
+    """
+
+    q: np.ndarray
+    segment: np.ndarray
+    error: np.ndarray
+    continuous: bool
+
+
+def cartesian_path(robot: Robot, poses: np.ndarray, joints: np.ndarray) -> JointPath:
+    """Joint subgoals for moving the palm along straight Cartesian segments between waypoints.
+
+    Each subgoal starts from the joint interpolation of its segment's end configurations; it
+    is replaced by the exact IK solution at the interpolated joint 3 nearest to it, or, where
+    that jumps, by damped least-squares IK from it; as in B.2.4, a subgoal that ends farther
+    from the path than the interpolation keeps the interpolation.
+    poses: (n, 4, 4), joints: (n, 7).
+    """
+    cfg = robot.config.trajectory
+    targets, lin, seg = [poses[:1]], [joints[:1]], [np.zeros(1, int)]
+    for i in range(len(poses) - 1):
+        f = subgoal_fractions(robot, poses[i], poses[i + 1])[1:]
+        targets.append(interpolate_poses(poses[i], poses[i + 1], f))
+        lin.append((1.0 - f)[:, None] * joints[i] + f[:, None] * joints[i + 1])
+        seg.append(np.full(len(f), i))
+    T = np.concatenate(targets)
+    q_lin = np.concatenate(lin)
+    segment = np.concatenate(seg)
+
+    q_an, _, ok = ik_candidates(robot, T, q_lin[:, 2:3])  # (m, 8, 7)
+    d = np.linalg.norm(q_an - q_lin[:, None], axis=-1)
+    d[~ok] = np.inf
+    best = np.argmin(d, axis=-1)
+    jump = np.take_along_axis(d, best[:, None], -1)[:, 0] > cfg.max_joint_step
+    q = np.where(jump[:, None], q_lin, q_an[np.arange(len(T)), best])
+    if jump.any():
+        q_dls = refine_dls(robot, T[jump], q_lin[jump])
+        q[jump] = q_dls
+    err = np.linalg.norm(robot.palm_pose(q)[:, :3, 3] - T[:, :3, 3], axis=-1)
+    err_lin = np.linalg.norm(robot.palm_pose(q_lin)[:, :3, 3] - T[:, :3, 3], axis=-1)
+    keep_lin = err > err_lin
+    q = np.where(keep_lin[:, None], q_lin, q)
+    err = np.where(keep_lin, err_lin, err)
+    steps = np.abs(np.diff(q, axis=0)).max(axis=-1) if len(q) > 1 else np.zeros(0)
+    return JointPath(q=q, segment=segment, error=err, continuous=bool(np.all(steps <= cfg.max_joint_step)))
