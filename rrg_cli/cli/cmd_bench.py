@@ -1,0 +1,37 @@
+"""``rrg bench``: timings of the hot paths, as figures against a reference in the same run."""
+
+from __future__ import annotations
+
+import typer
+from rich.table import Table
+
+from .output import console, emit_json
+
+bench_app = typer.Typer(help="Time the hot paths (figures, never pass/fail).", no_args_is_help=True)
+
+
+def _show(title: str, result: dict) -> None:
+    t = Table(title=title)
+    t.add_column("measure")
+    t.add_column("value", justify="right")
+    for k, v in result.items():
+        t.add_row(k, f"{v:.4f}" if isinstance(v, float) else str(v))
+    console.print(t)
+
+
+@bench_app.command("precompute")
+def bench_precompute_cmd(
+    object_name: str = typer.Option("powerdrill", "--object"),
+    wrt: str = typer.Option(None, "--wrt", help="Default: the object's goal WRT."),
+    repeats: int = typer.Option(3, "--repeats", min=1),
+    json_out: bool = typer.Option(False, "--json"),
+) -> None:
+    """Ω for one WRT on the 24,025-cell grid vs. embree alone casting the same rays."""
+    from ..experiments.bench import bench_precompute
+
+    result = bench_precompute(object_name, wrt, "high", repeats)
+    emit_json(result) if json_out else _show("rrg bench precompute", result)
+
+
+def register(app: typer.Typer) -> None:
+    app.add_typer(bench_app, name="bench")

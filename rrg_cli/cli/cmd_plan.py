@@ -1,0 +1,80 @@
+"""``rrg plan``: one forward-search decision from the initial belief (prints the tree, Fig. 4-13)."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import typer
+from rich.table import Table
+from rich.tree import Tree
+
+from ..core.errors import ConfigError
+from .output import console, emit_json
+
+
+def _tree(node: dict, label: str, depth: int, max_depth: int = 2) -> Tree:
+    t = Tree(label)
+    for name, a in sorted(node.get("actions", {}).items(), key=lambda kv: -kv[1]["value"]):
+        at = t.add(f"[bold]{name}[/]  value {a['value']:.3f}")
+        for br in a["branches"]:
+            lab = f"obs cluster {br['cluster']}  p={br['p']:.3f}  value {br['value']:.3f}"
+            if "child" in br and depth + 1 < max_depth:
+                at.add(_tree(br["child"], lab, depth + 1, max_depth))
+            else:
+                at.add(lab)
+    return t
+
+
+def plan(
+    object_name: str = typer.Option(..., "--object", help="Object name or path."),
+    uncertainty: str = typer.Option("high", "--uncertainty", help="high or low."),
+    horizon: Optional[int] = typer.Option(None, "--horizon", min=1, max=4, help="Search depth (default: planner.yaml)."),
+    leaf: Optional[str] = typer.Option(None, "--leaf", help="Leaf value: success or entropy."),
+    strategy: str = typer.Option("rrg-info", "--strategy", help="open-loop, rrg-goal or rrg-info."),
+    json_out: bool = typer.Option(False, "--json"),
+) -> None:
+    """Choose the first WRT for an object from its initial belief."""
+    from ..core.object_config import load_object
+    from ..wrt.belief import BeliefGrid
+    from ..wrt.planner import make_planner, planning_model
+
+    if leaf not in (None, "success", "entropy"):
+        raise ConfigError(f"--leaf '{leaf}' is not a leaf value; use 'success' or 'entropy'.")
+    if uncertainty not in ("high", "low"):
+        raise ConfigError(f"--uncertainty '{uncertainty}' is not a preset; use 'high' or 'low'.")
+    cfg = load_object(object_name)
+    model = planning_model(cfg, uncertainty)
+    planner = make_planner(strategy, model, horizon, leaf)
+    belief = BeliefGrid.from_preset(cfg, uncertainty)
+    action, info = planner.decide(belief)
+    if action is None:
+        raise ConfigError(f"{cfg.path}: no WRT is feasible at the initial estimate {info['mls']}; "
+                          f"add a WRT the arm can reach there or move the object's resting_pose.")
+    result = {
+        "object": cfg.name,
+        "action": action,
+        "values": info["values"],
+        "branches": info["branches"],
+        "seconds": info["seconds"],
+        "horizon": info["horizon"],
+        "nodes": info["nodes"],
+        "mls": info["mls"],
+        "p_goal": model.success(belief, belief.mls(model.params.belief)),
+    }
+    if json_out:
+        emit_json(result)
+        return
+    t = Table(title=f"{cfg.name}: first action ({strategy}, H={info['horizon']})")
+    for col in ("WRT", "value", "branches (p)"):
+        t.add_column(col)
+    for name, v in sorted(info["values"].items(), key=lambda kv: -kv[1]):
+        mark = " ←" if name == action else ""
+        t.add_row(name + mark, f"{v:.4f}", ", ".join(f"{p:.2f}" for p in info["branches"][name]))
+    console.print(t)
+    if info["tree"]:
+        console.print(_tree(info["tree"], "belief", 0))
+    console.print(f"chosen: [bold]{action}[/]  nodes {info['nodes']}  {info['seconds']:.3f} s")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("plan")(plan)

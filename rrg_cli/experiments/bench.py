@@ -1,0 +1,67 @@
+"""Timings of the hot paths, each against a reference measured in the same run."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..core.object_config import load_object
+from ..geometry import sweep
+from ..geometry.hand import hand_points
+from ..wrt.omega import compute_omega, grid_poses
+from ..wrt.precompute import object_model
+from ..core import pose
+
+
+def _full_ray_set(scene: sweep.ObjectScene, hand, wrt, cells: np.ndarray) -> tuple[int, float]:
+    """Cast App. C's arm rays without any pruning: every hand point's every chord for every
+    cell (fingers held open). -> (rays, embree seconds). The reference a naive
+    implementation pays before it even closes a finger."""
+    local = hand_points(hand, wrt.spread, np.full(hand.n_fingers, wrt.open_angle))
+    rays, seconds = 0, 0.0
+    for ch in sweep.arm_chords(sweep.waypoint_matrices(wrt.waypoints)):
+        pa = local @ ch.start[:3, :3].T + ch.start[:3, 3]
+        pb = local @ ch.end[:3, :3].T + ch.end[:3, 3]
+        oa = sweep._to_cells(cells, pa[None].astype(np.float32)).reshape(-1, 3)
+        dv = sweep._vec_to_cells(cells, (pb - pa)[None].astype(np.float32)).reshape(-1, 3)
+        L = np.maximum(np.linalg.norm(dv, axis=1), 1e-9).astype(np.float32)
+        d = np.ascontiguousarray(dv / L[:, None], dtype=np.float32)
+        t0 = time.perf_counter()
+        scene._scene.run(np.ascontiguousarray(oa), d, dists=L.copy(), output=1)
+        seconds += time.perf_counter() - t0
+        rays += len(oa)
+    return rays, seconds
+
+
+def bench_precompute(object_name: str = "powerdrill", wrt_name: str | None = None, level: str = "high",
+                     repeats: int = 3) -> dict:
+    """Ω of one WRT over the whole grid, and embree alone casting the very same rays."""
+    cfg = load_object(object_name)
+    model = object_model(cfg)
+    wrt = cfg.wrt(wrt_name) if wrt_name else cfg.goal_wrt
+    grid = cfg.preset(level).grid
+    scene = sweep.ObjectScene(model.scene.mesh)
+    compute_omega(scene, model.hand, wrt, cfg.resting_pose, grid)  # warm-up
+    best, best_floor, rays = np.inf, np.inf, 0
+    for _ in range(repeats):
+        scene.record, scene.rays_cast = [], 0
+        t0 = time.perf_counter()
+        compute_omega(scene, model.hand, wrt, cfg.resting_pose, grid)
+        best = min(best, time.perf_counter() - t0)
+        best_floor = min(best_floor, scene.replay_seconds())
+        rays = scene.rays_cast
+    scene.record = None
+    cells = pose.rel(np.asarray(cfg.resting_pose), grid_poses(grid, cfg.resting_pose))
+    full_rays, full_seconds = _full_ray_set(scene, model.hand, wrt, cells)
+    return {
+        "object": cfg.name,
+        "wrt": wrt.name,
+        "cells": grid.cells,
+        "omega_seconds": best,
+        "raycast_floor_seconds": best_floor,
+        "rays": rays,
+        "ratio": best / best_floor if best_floor > 0 else None,
+        "unpruned_arm_rays": full_rays,
+        "unpruned_arm_raycast_seconds": full_seconds,
+    }

@@ -1,0 +1,92 @@
+"""The three strategies of ch. 4 behind one verb, ``decide(belief) -> (action, info)``.
+
+- ``open-loop``: the goal WRT once, at the most likely state.
+- ``rrg-goal`` (§3.9): the goal WRT at the most likely state, again and again; a reorient WRT
+  when the goal WRT is infeasible there.
+- ``rrg-info`` (§3.11): forward search over every feasible WRT (:mod:`rrg_cli.wrt.search`).
+Declaring success (P_b(G) > 1 − δ) and the action cap belong to the on-line loop.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from ..core.object_config import ObjectConfig, WRTConfig
+from ..core.planner_config import PlannerConfig, load_planner
+from ..robot.feasibility import feasible as robot_feasible
+from ..robot.wam import Robot
+from .precompute import load_omegas, object_model
+from .search import ForwardSearch, PlanningModel
+
+STRATEGIES = ("open-loop", "rrg-goal", "rrg-info")
+
+
+@lru_cache(maxsize=1)
+def default_robot() -> Robot:
+    return Robot.load()
+
+
+class FeasibilityCache:
+    """F_τ(e) memoised on e rounded to 5 mm / 0.02 rad: the search asks the same e repeatedly."""
+
+    def __init__(self, robot: Robot):
+        self.robot = robot
+        self._memo: dict = {}
+        self.calls = 0
+
+    def __call__(self, wrt: WRTConfig, e: np.ndarray) -> bool:
+        key = (wrt.name, *np.round(np.asarray(e, float) / (0.005, 0.005, 0.02)).astype(int).tolist())
+        if key not in self._memo:
+            self.calls += 1
+            self._memo[key] = bool(robot_feasible(self.robot, wrt, e).ok)
+        return self._memo[key]
+
+
+def planning_model(cfg: ObjectConfig, level: str = "high", params: PlannerConfig | None = None,
+                   robot: Robot | None = None) -> PlanningModel:
+    """Load (computing what is stale) everything the planner reads for ``cfg``."""
+    model = object_model(cfg)
+    return PlanningModel(
+        object=cfg,
+        hand=model.hand,
+        sdf=model.sdf,
+        omegas=load_omegas(cfg, level),
+        params=params or load_planner(),
+        feasible=FeasibilityCache(robot or default_robot()),
+    )
+
+
+@dataclass
+class GoalStrategy:
+    """open-loop and rrg-goal: no search, the goal WRT (or a reorient when it is infeasible)."""
+
+    model: PlanningModel
+    reorient: bool = True
+
+    def decide(self, belief):
+        t0 = time.perf_counter()
+        e = belief.mls(self.model.params.belief)
+        goal = self.model.object.goal_wrt
+        action = goal.name
+        if self.reorient and not self.model.feasible(goal, e):
+            options = [w for w in self.model.object.wrts if w.kind == "reorient" and self.model.feasible(w, e)]
+            if options:
+                action = options[0].name
+        return action, {"values": {}, "branches": {}, "tree": {}, "nodes": 0, "mls": e.tolist(),
+                        "seconds": time.perf_counter() - t0, "horizon": 0}
+
+
+def make_planner(strategy: str, model: PlanningModel, horizon: int | None = None, leaf: str | None = None):
+    if strategy == "rrg-info":
+        return ForwardSearch(model, horizon, leaf)
+    if strategy == "rrg-goal":
+        return GoalStrategy(model, reorient=True)
+    if strategy == "open-loop":
+        return GoalStrategy(model, reorient=False)
+    from ..core.errors import ConfigError
+
+    raise ConfigError(f"unknown strategy '{strategy}'; use one of: {', '.join(STRATEGIES)}.")

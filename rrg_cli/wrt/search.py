@@ -1,0 +1,204 @@
+"""POMDP forward search over WRTs (§3.2, §3.3, §3.11): ``decide(belief) -> (action, info)``.
+
+At a belief b the candidate actions are the WRTs feasible at its most likely state e = w*(b).
+An action's observation branches are its stored clusters: the belief is shifted to be
+relative to the WRT's reference e₀ (§3.11.2), each cluster's probability is the shifted mass
+on its member cells, branches are kept most likely first until their cumulative probability
+passes ``branch_cumulative`` (0.5), each branch's canonical observation is re-chosen as its
+currently most likely member, and the branch belief is the transition by that observation's
+contacts then its contact-only likelihood (§3.8.3: no swept path while planning). Leaves are
+valued by the probability of success of the best goal WRT at their most likely state
+(§3.11.1, default) or by H_max − H(b); an action costs ``action_cost``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..core import pose
+from ..core.object_config import ObjectConfig, WRTConfig
+from ..core.planner_config import PlannerConfig
+from ..geometry.hand import HandModel
+from ..geometry.sdf import SDF
+from .artifact import OmegaArtifact
+from .belief import BeliefGrid, EmptyBeliefError
+from .clusters import canonical_contacts
+from .goal import goal_mask, p_goal
+from .likelihood import contact_loglik
+from .transition import reorient, transition_mass
+
+Feasible = Callable[[WRTConfig, np.ndarray], bool]
+
+
+@dataclass
+class PlanningModel:
+    """What the planner reads: the object, its hand/SDF and the stored Ω of every WRT."""
+
+    object: ObjectConfig
+    hand: HandModel
+    sdf: SDF
+    omegas: dict[str, OmegaArtifact]
+    params: PlannerConfig
+    feasible: Feasible
+    goal_masks: dict[str, np.ndarray] = field(default_factory=dict)
+    _loglik_cache: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        for w in self.object.wrts:
+            if w.kind == "goal":
+                self.goal_masks[w.name] = goal_mask(self.object.goal, self.hand, self.omegas[w.name].table)
+
+    @property
+    def com(self) -> np.ndarray:
+        return np.asarray(self.object.com if self.object.com is not None else (0.0, 0.0, 0.0), float)
+
+    def cell_loglik(self, wrt: str, cell: int) -> np.ndarray:
+        """Contact-only log-likelihood over the stored grid of the observation at ``cell``."""
+        key = (wrt, int(cell))
+        if key not in self._loglik_cache:
+            art = self.omegas[wrt]
+            clusters = art.clusters
+            hit = np.flatnonzero(clusters.canonical == cell)
+            if len(hit):
+                ll = clusters.loglik[hit[0]].astype(np.float64)
+            else:
+                p, n, ps, ns = canonical_contacts(art.table, self.hand, int(cell))
+                ll = contact_loglik(self.sdf, art.table.cells, p, n, ps, ns) if len(p) else np.zeros(art.table.n_cells)
+            self._loglik_cache[key] = ll.reshape(art.table.grid.shape)
+        return self._loglik_cache[key]
+
+    def success(self, belief: BeliefGrid, e: np.ndarray) -> float:
+        """max over feasible goal WRTs of P_b(G(τ_g(e))) (§3.11.1)."""
+        best = 0.0
+        for name, mask in self.goal_masks.items():
+            if self.feasible(self.object.wrt(name), e):
+                best = max(best, p_goal(belief, e, self.omegas[name].table, mask))
+        return best
+
+
+@dataclass
+class Branch:
+    cluster: int
+    probability: float
+    canonical_cell: int
+    value: float = 0.0
+    child: dict | None = None
+
+
+class ForwardSearch:
+    """RRG-Info's planner (§3.11). ``decide(belief)`` -> (WRT name, info)."""
+
+    def __init__(self, model: PlanningModel, horizon: int | None = None, leaf: str | None = None):
+        self.model = model
+        self.horizon = horizon or model.params.search.horizon
+        self.leaf = leaf or model.params.search.leaf
+        self.nodes = 0
+
+    # --- values -------------------------------------------------------------------------
+
+    def leaf_value(self, belief: BeliefGrid, e: np.ndarray) -> float:
+        if self.leaf == "entropy":
+            return belief.max_entropy() - belief.entropy()
+        return self.model.success(belief, e)
+
+    def candidates(self, e: np.ndarray) -> list[WRTConfig]:
+        return [w for w in self.model.object.wrts if self.model.feasible(w, e)]
+
+    def branches(self, belief: BeliefGrid, e: np.ndarray, wrt: WRTConfig):
+        """Kept observation branches of ``wrt`` at e, and the belief relative to its e₀."""
+        art = self.model.omegas[wrt.name]
+        shifted, lost = belief.shifted(e, art.table.e0, art.table.grid)
+        b = shifted.probs.ravel() * (1.0 - lost)
+        labels = art.clusters.labels
+        n = art.clusters.clusters_final
+        probs = np.bincount(labels[labels >= 0], weights=b[labels >= 0], minlength=n)
+        order = np.argsort(-probs, kind="stable")
+        kept, total = [], 0.0
+        for c in order:
+            if probs[c] <= 0 or total >= self.model.params.search.branch_cumulative:
+                break
+            members = np.flatnonzero(labels == c)
+            kept.append(Branch(int(c), float(probs[c]), int(members[np.argmax(b[members])])))
+            total += probs[c]
+        return kept, shifted
+
+    def branch_belief(self, shifted: BeliefGrid, e: np.ndarray, wrt: WRTConfig, br: Branch) -> BeliefGrid:
+        """The world belief after observing branch ``br``'s canonical observation at e."""
+        art = self.model.omegas[wrt.name]
+        table = art.table
+        sel = table.sensor[br.canonical_cell] >= 0
+        # contacts of the canonical outcome, placed in the e₀-frame "world" of ``shifted``
+        cpos = pose.apply(table.e0, table.reported_pos[br.canonical_cell][sel].astype(float))
+        cnrm = pose.rotate(table.e0, table.reported_nrm[br.canonical_cell][sel].astype(float))
+        mass = transition_mass(shifted, cpos, cnrm, self.model.com, self.model.params.transition)
+        ll = self.model.cell_loglik(wrt.name, br.canonical_cell)
+        w = mass * np.exp(ll - ll.max())
+        post = shifted.with_probs(w if w.sum() > 0 else mass)
+        if wrt.kind == "reorient":
+            post = reorient(post, wrt.rotation, self.model.params.transition, self.model.com)
+        back, _ = post.shifted(table.e0, e, shifted.grid)
+        return back
+
+    def q_value(self, belief: BeliefGrid, e: np.ndarray, wrt: WRTConfig, depth: int, record: bool):
+        kept, shifted = self.branches(belief, e, wrt)
+        total = sum(br.probability for br in kept)
+        if total <= 0:
+            return -self.model.params.search.action_cost, kept
+        value = 0.0
+        for br in kept:
+            self.nodes += 1
+            try:
+                child = self.branch_belief(shifted, e, wrt, br)
+            except EmptyBeliefError:
+                br.value = 0.0
+                continue
+            if depth <= 1:
+                br.value = self.leaf_value(child, child.mls(self.model.params.belief))
+            else:
+                br.value, sub = self.value(child, depth - 1, record)
+                if record:
+                    br.child = sub
+            value += br.probability / total * br.value
+        return value - self.model.params.search.action_cost, kept
+
+    def value(self, belief: BeliefGrid, depth: int, record: bool = False):
+        e = belief.mls(self.model.params.belief)
+        best, tree = -np.inf, {"mls": e.tolist(), "actions": {}}
+        for wrt in self.candidates(e):
+            q, kept = self.q_value(belief, e, wrt, depth, record and depth > 1)
+            tree["actions"][wrt.name] = {
+                "value": q,
+                "branches": [{"p": br.probability, "value": br.value, "cluster": br.cluster,
+                              **({"child": br.child} if br.child else {})} for br in kept],
+            }
+            best = max(best, q)
+        if best == -np.inf:  # nothing feasible here: the leaf value stands
+            best = self.leaf_value(belief, e)
+        return best, tree
+
+    # --- the verb -----------------------------------------------------------------------
+
+    def decide(self, belief: BeliefGrid):
+        t0 = time.perf_counter()
+        self.nodes = 0
+        e = belief.mls(self.model.params.belief)
+        values, branches, tree = {}, {}, {"mls": e.tolist(), "actions": {}}
+        for wrt in self.candidates(e):
+            q, kept = self.q_value(belief, e, wrt, self.horizon, record=True)
+            values[wrt.name] = q
+            branches[wrt.name] = [br.probability for br in kept]
+            tree["actions"][wrt.name] = {
+                "value": q,
+                "branches": [{"p": br.probability, "value": br.value, "cluster": br.cluster,
+                              **({"child": br.child} if br.child else {})} for br in kept],
+            }
+        if not values:
+            return None, {"values": {}, "branches": {}, "tree": tree, "nodes": 0, "mls": e.tolist(),
+                          "seconds": time.perf_counter() - t0, "horizon": self.horizon}
+        action = max(values, key=values.get)
+        return action, {"values": values, "branches": branches, "tree": tree, "nodes": self.nodes,
+                        "mls": e.tolist(), "seconds": time.perf_counter() - t0, "horizon": self.horizon}
