@@ -13,6 +13,7 @@ from functools import lru_cache
 from typing import Callable, Union
 
 import numpy as np
+from scipy.ndimage import map_coordinates
 from scipy.optimize import fmin
 
 from ..core.errors import RrgError
@@ -58,59 +59,85 @@ def fractional_index(
     return d / spacing + (np.asarray(shape, float) - 1.0) / 2.0
 
 
-def _corners(frac: np.ndarray, shape: tuple, periodic_theta: bool):
-    """The 8 trilinear corners of fractional indices.
+def rigid_frac(
+    motion: np.ndarray, src_centre, src_spacing, src_shape: tuple, dst_centre, dst_spacing, dst_shape: tuple
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Fractional indices on grid ``dst`` of ``motion·w`` for every cell w of grid ``src``.
 
-    frac: (m, 3) -> (flat (8, m) int cell index, weight (8, m), inside (8, m) bool).
+    A planar rigid motion keeps the grid's structure: x, y indices are affine in (i, j) and
+    the θ index depends on k alone, so this needs no per-cell trigonometry.
+    motion: (3,) planar pose -> (X (nx, ny, 1), Y (nx, ny, 1), Θ (1, 1, nθ)), broadcastable.
     """
-    base = np.floor(frac)
-    t = frac - base
-    base = base.astype(np.int64)
-    nx, ny, nt = shape
-    flats, weights, insides = [], [], []
-    for ox in (0, 1):
-        for oy in (0, 1):
-            for ot in (0, 1):
-                i, j, k = base[:, 0] + ox, base[:, 1] + oy, base[:, 2] + ot
-                w = (
-                    (t[:, 0] if ox else 1.0 - t[:, 0])
-                    * (t[:, 1] if oy else 1.0 - t[:, 1])
-                    * (t[:, 2] if ot else 1.0 - t[:, 2])
-                )
-                if periodic_theta:
-                    k = np.mod(k, nt)
-                inside = (i >= 0) & (i < nx) & (j >= 0) & (j < ny) & (k >= 0) & (k < nt)
-                flat = (np.clip(i, 0, nx - 1) * ny + np.clip(j, 0, ny - 1)) * nt + np.clip(k, 0, nt - 1)
-                flats.append(flat)
-                weights.append(w)
-                insides.append(inside)
-    return np.stack(flats), np.stack(weights), np.stack(insides)
+    m = np.asarray(motion, float).reshape(3)
+    cs, ss = np.asarray(src_centre, float), np.asarray(src_spacing, float)
+    cd, sd = np.asarray(dst_centre, float), np.asarray(dst_spacing, float)
+    u = (np.arange(src_shape[0]) - (src_shape[0] - 1) / 2.0) * ss[0]
+    v = (np.arange(src_shape[1]) - (src_shape[1] - 1) / 2.0) * ss[1]
+    th = cs[2] + (np.arange(src_shape[2]) - (src_shape[2] - 1) / 2.0) * ss[2]
+    c, s = np.cos(m[2]), np.sin(m[2])
+    bx = m[0] + c * cs[0] - s * cs[1] - cd[0]
+    by = m[1] + s * cs[0] + c * cs[1] - cd[1]
+    X = (bx + c * u[:, None] - s * v[None, :]) / sd[0] + (dst_shape[0] - 1) / 2.0
+    Y = (by + s * u[:, None] + c * v[None, :]) / sd[1] + (dst_shape[1] - 1) / 2.0
+    T = wrap_angle(th + m[2] - cd[2]) / sd[2] + (dst_shape[2] - 1) / 2.0
+    return X[:, :, None], Y[:, :, None], T[None, None, :]
 
 
-def interpolate(
-    values: np.ndarray, frac: np.ndarray, periodic_theta: bool
-) -> np.ndarray:
-    """Trilinear interpolation of a grid at fractional indices, zero outside the grid.
+def interpolate(values: np.ndarray, frac: np.ndarray, periodic_theta: bool) -> np.ndarray:
+    """Trilinear interpolation of a grid at fractional indices, fading to zero outside it.
 
-    values: (nx, ny, nθ); frac: (..., 3) -> (...,).
+    values: (nx, ny, nθ); frac: (..., 3) -> (...,). On a periodic θ axis the index wraps.
     """
     lead = frac.shape[:-1]
-    flat, w, inside = _corners(frac.reshape(-1, 3), values.shape, periodic_theta)
-    out = (values.reshape(-1)[flat] * w * inside).sum(axis=0)
+    coords = np.asarray(frac, float).reshape(-1, 3).T.copy()  # (3, m)
+    if periodic_theta:
+        # One wrapped cell on each side makes the last-to-first interval interpolable.
+        values = np.concatenate([values[:, :, -1:], values, values[:, :, :1]], axis=2)
+        coords[2] = np.mod(coords[2], values.shape[2] - 2) + 1.0
+    out = map_coordinates(values, coords, order=1, mode="grid-constant", cval=0.0, prefilter=False)
     return out.reshape(lead)
 
 
-def splat(
-    mass: np.ndarray, frac: np.ndarray, shape: tuple, periodic_theta: bool
-) -> np.ndarray:
+def splat(mass: np.ndarray, frac: np.ndarray, shape: tuple, periodic_theta: bool) -> np.ndarray:
     """Deposit masses at fractional indices trilinearly (the adjoint of :func:`interpolate`).
 
     mass: (m,), frac: (m, 3) -> (nx, ny, nθ); mass landing outside the grid is dropped.
     """
-    flat, w, inside = _corners(np.asarray(frac, float).reshape(-1, 3), shape, periodic_theta)
-    contrib = (w * np.asarray(mass, float).reshape(1, -1)) * inside
-    n = shape[0] * shape[1] * shape[2]
-    return np.bincount(flat.ravel(), weights=contrib.ravel(), minlength=n).reshape(shape)
+    f = np.asarray(frac, float).reshape(-1, 3)
+    mass = np.asarray(mass, float).reshape(-1)
+    # Splat into a grid padded by one cell on the non-periodic sides, clamping far-away
+    # points into that ring, then crop: no per-corner masks are needed.
+    periodic = (False, False, bool(periodic_theta))
+    pad = [0 if p else 1 for p in periodic]
+    dims = [n + 2 * q for n, q in zip(shape, pad)]
+    lo, his, ts = [], [], []
+    for a in range(3):
+        u = f[:, a] if periodic[a] else np.clip(f[:, a], -1.0, shape[a]) + 1.0
+        b = np.floor(u)
+        t = u - b
+        i0 = b.astype(np.intp)
+        i1 = i0 + 1
+        if periodic[a]:
+            i0 = np.mod(i0, shape[a])
+            i1 = np.mod(i1, shape[a])
+        else:
+            i1 = np.minimum(i1, dims[a] - 1)  # t = 0 there, so the clamp moves no mass
+        lo.append(i0)
+        his.append(i1)
+        ts.append(t)
+    stride = (dims[1] * dims[2], dims[2], 1)
+    n = dims[0] * dims[1] * dims[2]
+    out = np.zeros(n)
+    for ix, wx in ((lo[0], mass * (1.0 - ts[0])), (his[0], mass * ts[0])):
+        for iy, wy in ((lo[1], 1.0 - ts[1]), (his[1], ts[1])):
+            fxy = ix * stride[0] + iy * stride[1]
+            wxy = wx * wy
+            for it, wt in ((lo[2], 1.0 - ts[2]), (his[2], ts[2])):
+                out += np.bincount(fxy + it, weights=wxy * wt, minlength=n)
+    out = out.reshape(dims)
+    return out[
+        pad[0] : pad[0] + shape[0], pad[1] : pad[1] + shape[1], pad[2] : pad[2] + shape[2]
+    ].copy()
 
 
 @dataclass(frozen=True, eq=False)
@@ -197,21 +224,37 @@ class BeliefGrid:
         """Entropy of the uniform belief on this grid, log(cells)."""
         return float(np.log(self.cells))
 
+    def axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Cell coordinates along each axis: x (nx,), y (ny,), θ (nθ,) (θ not wrapped)."""
+        return tuple(
+            self.centre[a] + (np.arange(n) - (n - 1) / 2.0) * self.spacing[a]
+            for a, n in enumerate(self.shape)
+        )
+
     def mean(self) -> np.ndarray:
         """Mean pose (3,): x, y weighted means, θ the circular mean."""
-        q = self.poses().reshape(-1, 3)
-        p = self.probs.reshape(-1)
-        x, y = p @ q[:, 0], p @ q[:, 1]
-        th = np.arctan2(p @ np.sin(q[:, 2]), p @ np.cos(q[:, 2]))
-        return np.array([x, y, float(wrap_angle(th))])
+        x, y, th = self.axes()
+        p = self.probs
+        pt = p.sum(axis=(0, 1))
+        mt = np.arctan2(pt @ np.sin(th), pt @ np.cos(th))
+        return np.array([p.sum(axis=(1, 2)) @ x, p.sum(axis=(0, 2)) @ y, float(wrap_angle(mt))])
 
     def cov(self) -> np.ndarray:
         """Covariance (3, 3) about :meth:`mean`, with θ deviations wrapped to [-π, π)."""
-        q = self.poses().reshape(-1, 3)
-        p = self.probs.reshape(-1)
-        d = q - self.mean()
-        d[:, 2] = wrap_angle(d[:, 2])
-        return (d * p[:, None]).T @ d
+        m = self.mean()
+        x, y, th = self.axes()
+        d = (x - m[0], y - m[1], wrap_angle(th - m[2]))
+        p = self.probs
+        # Second moments from the 2-D marginals: no per-cell arrays needed.
+        pxy, pxt, pyt = p.sum(axis=2), p.sum(axis=1), p.sum(axis=0)
+        c = np.empty((3, 3))
+        c[0, 0] = pxy.sum(axis=1) @ d[0] ** 2
+        c[1, 1] = pxy.sum(axis=0) @ d[1] ** 2
+        c[2, 2] = pxt.sum(axis=0) @ d[2] ** 2
+        c[0, 1] = c[1, 0] = d[0] @ pxy @ d[1]
+        c[0, 2] = c[2, 0] = d[0] @ pxt @ d[2]
+        c[1, 2] = c[2, 1] = d[1] @ pyt @ d[2]
+        return c
 
     def best_cell(self) -> tuple[int, int, int]:
         """Index (i, j, k) of the most probable cell (the first one on ties)."""
@@ -279,24 +322,26 @@ class BeliefGrid:
         """
         e = np.asarray(e, float).reshape(3)
         e0 = np.asarray(e0, float).reshape(3)
-        target = _grid_poses(tuple(e0.tolist()), tuple(float(s) for s in grid.spacing), tuple(grid.shape))
-        back = compose(e, inverse(e0))  # maps the e0 grid onto this belief's poses
-        values = interpolate(self.probs, self.index_of(compose(back, target)), self.periodic_theta)
+        shape, spacing = tuple(grid.shape), np.asarray(grid.spacing, float)
+        # Pull: cell w' of the new grid reads this belief at e·e0⁻¹·w'.
+        X, Y, T = rigid_frac(compose(e, inverse(e0)), e0, spacing, shape, self.centre, self.spacing, self.shape)
+        frac = np.empty(shape + (3,))
+        frac[..., 0], frac[..., 1], frac[..., 2] = X, Y, T
+        values = interpolate(self.probs, frac, self.periodic_theta)
 
-        # Where each of our cells lands on the new grid decides whether its mass survives.
-        fwd = compose(compose(e0, inverse(e)), self.poses())
-        frac = fractional_index(e0, np.asarray(grid.spacing, float), tuple(grid.shape), fwd)
-        n = np.asarray(grid.shape, float)
-        on = (frac >= -0.5) & (frac < n - 0.5)
-        if spans_circle(grid.shape[2], grid.spacing[2]):
-            on[..., 2] = True
-        lost = float(self.probs[~np.all(on, axis=-1)].sum())
+        # Push: where each of our cells lands on the new grid decides whether its mass survives.
+        X, Y, T = rigid_frac(compose(e0, inverse(e)), self.centre, self.spacing, self.shape, e0, spacing, shape)
+        n = np.asarray(shape, float)
+        on = (X >= -0.5) & (X < n[0] - 0.5) & (Y >= -0.5) & (Y < n[1] - 0.5)
+        if not spans_circle(shape[2], spacing[2]):
+            on = on & (T >= -0.5) & (T < n[2] - 0.5)
+        lost = float(self.probs[~np.broadcast_to(on, self.shape)].sum())
         if not values.sum() > 0:
             raise EmptyBeliefError(
                 "the belief lies entirely outside the grid around the reference estimate; "
                 "recompute the observation outcomes at a nearer reference."
             )
-        return BeliefGrid.normalised(e0, grid.spacing, values), min(max(lost, 0.0), 1.0)
+        return BeliefGrid.normalised(e0, spacing, values), min(max(lost, 0.0), 1.0)
 
     # --- initial beliefs ----------------------------------------------------------------
 

@@ -13,12 +13,14 @@ of a grid that does not span 2π) is lost; everything else is conserved.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy.ndimage import correlate1d
 
 from ..core.planner_config import TransitionParams
 from ..core.pose import RAD_PER_METRE, wrap_angle
-from .belief import BeliefGrid, EmptyBeliefError, fractional_index, splat
+from .belief import BeliefGrid, EmptyBeliefError, splat
 
 # §3.8.5 last paragraph: the stay outcome is the object remaining in its 1 cm / 0.1 rad zone;
 # the larger the expected bump, the less likely that is. p_stay = (1 − p_b) / (1 + |bump| / zone).
@@ -53,36 +55,78 @@ def blur(mass: np.ndarray, spacing: np.ndarray, sigma: float, params: Transition
     return out
 
 
-def bump_poses(poses: np.ndarray, contacts_pos: np.ndarray, contacts_nrm: np.ndarray,
-               com: np.ndarray, params: TransitionParams) -> np.ndarray:
-    """w_b(w, φ, c) for every cell pose (§3.8.5).
+def _forces(contacts_pos: np.ndarray, contacts_nrm: np.ndarray) -> tuple[np.ndarray, float]:
+    """Summed planar force F (2,) and world-origin torque Σ p_j × f_j of unit pushes along −normal.
 
-    poses: (..., 3) world; contacts_pos, contacts_nrm: (k, 3) world (normals are the object's
-    outward normals, so the hand pushes along −normal); com: (3,) object frame -> (..., 3).
-    Vertical force components push into the table and move nothing.
+    contacts_pos, contacts_nrm: (k, 3) world. Vertical components push into the table and
+    move nothing.
     """
     p = np.asarray(contacts_pos, float).reshape(-1, 3)[:, :2]
     n = np.asarray(contacts_nrm, float).reshape(-1, 3)
     norm = np.linalg.norm(n, axis=1, keepdims=True)
     if n.shape[0] != p.shape[0] or np.any(norm < 1e-12):
         raise ValueError("contacts need one non-zero normal per position")
-    f = -n / norm
-    f = f[:, :2]
-    F = f.sum(axis=0)  # (2,), the same for every w: the contacts are fixed in the world
+    f = (-n / norm)[:, :2]
+    return f.sum(axis=0), float(np.sum(p[:, 0] * f[:, 1] - p[:, 1] * f[:, 0]))
+
+
+def bump_poses(poses: np.ndarray, contacts_pos: np.ndarray, contacts_nrm: np.ndarray,
+               com: np.ndarray, params: TransitionParams) -> np.ndarray:
+    """w_b(w, φ, c) for any poses (§3.8.5).
+
+    poses: (..., 3) world; contacts_pos, contacts_nrm: (k, 3) world (normals are the object's
+    outward normals, so the hand pushes along −normal); com: (3,) object frame -> (..., 3).
+    """
+    F, tau0 = _forces(contacts_pos, contacts_nrm)
+    com = np.asarray(com, float).reshape(3)
     poses = np.asarray(poses, float)
     c, s = np.cos(poses[..., 2]), np.sin(poses[..., 2])
     cx = poses[..., 0] + c * com[0] - s * com[1]
     cy = poses[..., 1] + s * com[0] + c * com[1]
-    # τ = Σ (p_j − c)×f_j = Σ p_j×f_j − c×F
-    tau0 = float(np.sum(p[:, 0] * f[:, 1] - p[:, 1] * f[:, 0]))
-    tau = tau0 - (cx * F[1] - cy * F[0])
-    dth = params.radians_per_torque * tau
-    # Turn about the centre of mass by dθ, then translate by the force.
+    # The contacts are fixed in the world, so F is the same for every w and only the lever
+    # arm changes: τ = Σ (p_j − c)×f_j = Σ p_j×f_j − c×F.
+    dth = params.radians_per_torque * (tau0 - (cx * F[1] - cy * F[0]))
+    # Turn about the centre of mass by dθ, then translate along the force.
     cd, sd = np.cos(dth), np.sin(dth)
     ox, oy = poses[..., 0] - cx, poses[..., 1] - cy
     bx = cx + cd * ox - sd * oy + params.metres_per_force * F[0]
     by = cy + sd * ox + cd * oy + params.metres_per_force * F[1]
     return np.stack([bx, by, wrap_angle(poses[..., 2] + dth)], axis=-1)
+
+
+def grid_bump(belief: BeliefGrid, contacts_pos: np.ndarray, contacts_nrm: np.ndarray,
+              com: np.ndarray, params: TransitionParams) -> tuple[np.ndarray, np.ndarray]:
+    """w_b − w for every cell, from the grid's separable axes (the same as :func:`bump_poses`).
+
+    -> (shift (nx, ny, nθ, 3): Δx, Δy (m), Δθ (rad, unwrapped); size (nx, ny, nθ): its
+    normalised length δ(w, w_b) in metres).
+    """
+    F, tau0 = _forces(contacts_pos, contacts_nrm)
+    com = np.asarray(com, float).reshape(3)
+    nx, ny, nt = belief.shape
+    x = belief.centre[0] + (np.arange(nx) - (nx - 1) / 2.0) * belief.spacing[0]
+    y = belief.centre[1] + (np.arange(ny) - (ny - 1) / 2.0) * belief.spacing[1]
+    th = belief.centre[2] + (np.arange(nt) - (nt - 1) / 2.0) * belief.spacing[2]
+    a = np.cos(th) * com[0] - np.sin(th) * com[1]  # (nθ,) centre of mass − origin, world x
+    b = np.sin(th) * com[0] + np.cos(th) * com[1]
+    dth = params.radians_per_torque * (
+        tau0 - (x[:, None, None] + a) * F[1] + (y[None, :, None] + b) * F[0]
+    )
+    cd, sd = np.cos(dth), np.sin(dth)
+    shift = np.empty(belief.shape + (3,))
+    shift[..., 0] = a - (cd * a - sd * b) + params.metres_per_force * F[0]
+    shift[..., 1] = b - (sd * a + cd * b) + params.metres_per_force * F[1]
+    shift[..., 2] = dth
+    size = np.sqrt(shift[..., 0] ** 2 + shift[..., 1] ** 2 + (dth / RAD_PER_METRE) ** 2)
+    return shift, size
+
+
+@lru_cache(maxsize=8)
+def _cell_indices(shape: tuple) -> np.ndarray:
+    """Integer index (i, j, k) of every cell as floats, C order. -> (cells, 3), read-only."""
+    idx = np.indices(shape, dtype=float).reshape(3, -1).T.copy()
+    idx.setflags(write=False)
+    return idx
 
 
 def transition_mass(belief: BeliefGrid, contacts_pos: np.ndarray, contacts_nrm: np.ndarray,
@@ -94,16 +138,13 @@ def transition_mass(belief: BeliefGrid, contacts_pos: np.ndarray, contacts_nrm: 
     contacts_pos = np.asarray(contacts_pos, float).reshape(-1, 3)
     if contacts_pos.shape[0] == 0:
         return belief.probs.copy()
-    com = np.asarray(com, float).reshape(3)
-    poses = belief.poses()
-    wb = bump_poses(poses, contacts_pos, contacts_nrm, com, params)
-    d = wb - poses
-    size = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2 + (wrap_angle(d[..., 2]) / RAD_PER_METRE) ** 2)
+    shift, size = grid_bump(belief, contacts_pos, contacts_nrm, com, params)
     p_stay = (1.0 - params.p_bump) / (1.0 + size / STAY_ZONE)
+    frac = (shift / belief.spacing).reshape(-1, 3) + _cell_indices(belief.shape)
     b = belief.probs
     periodic = belief.periodic_theta
     stays = blur(b * p_stay, belief.spacing, params.sigma_stay, params, periodic)
-    moved = splat(((1.0 - p_stay) * b).ravel(), belief.index_of(wb).reshape(-1, 3), belief.shape, periodic)
+    moved = splat(((1.0 - p_stay) * b).ravel(), frac, belief.shape, periodic)
     bumped = blur(moved, belief.spacing, params.sigma_bump, params, periodic)
     return stays + bumped
 
@@ -142,27 +183,32 @@ def reorient_mass(belief: BeliefGrid, rotation: float, params: TransitionParams,
     p_fail = reorient_failure(belief, params)
     com = np.asarray(com, float).reshape(3)
     rotation = float(rotation)
+    cr, sr = np.cos(rotation), np.sin(rotation)
 
-    def turned(poses: np.ndarray) -> np.ndarray:
-        c, s = np.cos(poses[..., 2]), np.sin(poses[..., 2])
-        cx = poses[..., 0] + c * com[0] - s * com[1]
-        cy = poses[..., 1] + s * com[0] + c * com[1]
-        cr, sr = np.cos(rotation), np.sin(rotation)
-        ox, oy = poses[..., 0] - cx, poses[..., 1] - cy
-        return np.stack([cx + cr * ox - sr * oy, cy + sr * ox + cr * oy,
-                         wrap_angle(poses[..., 2] + rotation)], axis=-1)
+    def origin_shift(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # Turning about c = o + R(θ)·com moves the origin by (I − R(rot))·R(θ)·com.
+        gx = np.cos(theta) * com[0] - np.sin(theta) * com[1]
+        gy = np.sin(theta) * com[0] + np.cos(theta) * com[1]
+        return gx - (cr * gx - sr * gy), gy - (sr * gx + cr * gy)
 
-    centre = turned(belief.centre)
-    poses = belief.poses().reshape(-1, 3)
-    periodic = belief.periodic_theta
+    sx, sy = origin_shift(np.asarray(belief.centre[2]))
+    centre = np.array([belief.centre[0] + sx, belief.centre[1] + sy, wrap_angle(belief.centre[2] + rotation)])
+    shape, spacing, periodic = belief.shape, belief.spacing, belief.periodic_theta
+    half = (np.asarray(shape, float) - 1.0) / 2.0
+    x, y, theta = (belief.centre[a] + (np.arange(shape[a]) - half[a]) * spacing[a] for a in range(3))
+    dx, dy = origin_shift(theta)  # (nθ,): the origin's shift depends on the cell's θ alone
+
+    def onto_new_grid(ddx, ddy, dth) -> np.ndarray:
+        frac = np.empty(shape + (3,))
+        frac[..., 0] = ((x[:, None, None] + ddx) - centre[0]) / spacing[0] + half[0]
+        frac[..., 1] = ((y[None, :, None] + ddy) - centre[1]) / spacing[1] + half[1]
+        frac[..., 2] = wrap_angle(theta + dth - centre[2]) / spacing[2] + half[2]
+        return frac.reshape(-1, 3)
+
     b = belief.probs.ravel()
-
-    def index(q: np.ndarray) -> np.ndarray:
-        return fractional_index(centre, belief.spacing, belief.shape, q)
-
-    ok = splat((1.0 - p_fail) * b, index(turned(poses)), belief.shape, periodic)
-    ok = blur(ok, belief.spacing, params.sigma_bump, params, periodic)
-    failed = splat(p_fail * b, index(poses), belief.shape, periodic)
+    ok = splat((1.0 - p_fail) * b, onto_new_grid(dx, dy, rotation), shape, periodic)
+    ok = blur(ok, spacing, params.sigma_bump, params, periodic)
+    failed = splat(p_fail * b, onto_new_grid(0.0, 0.0, 0.0), shape, periodic)
     return centre, ok + failed
 
 

@@ -184,3 +184,50 @@ def test_from_preset_centres_at_resting_pose():
     assert b.shape == (11, 11, 11)
     np.testing.assert_allclose(b.centre, [0.01, -0.02, 0.1])
     np.testing.assert_allclose(b.mean(), [0.01, -0.02, 0.1], atol=1e-9)
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_splat_is_the_adjoint_of_interpolate(periodic):
+    from rrg_cli.wrt.belief import interpolate, splat
+
+    rng = np.random.default_rng(3)
+    shape = (7, 6, 5)
+    frac = rng.uniform(-1.5, 7.5, size=(400, 3))  # some land outside the grid
+    mass = rng.uniform(size=400)
+    values = rng.uniform(size=shape)
+    lhs = (splat(mass, frac, shape, periodic) * values).sum()
+    rhs = mass @ interpolate(values, frac, periodic)
+    assert lhs == pytest.approx(rhs, rel=1e-12)
+    # on-grid points interpolate exactly, and their mass splats whole
+    on = np.array([[2.0, 3.0, 4.0], [0.0, 4.0, 0.0]])
+    np.testing.assert_allclose(interpolate(values, on, periodic), [values[2, 3, 4], values[0, 4, 0]])
+    assert splat(np.ones(2), on + [0.25, 0.5, 0.0], shape, periodic).sum() == pytest.approx(2.0)
+    # half a cell past the last θ cell: wraps to the first on a circle, fades out otherwise
+    edge = np.array([[3.0, 3.0, 4.5]])
+    expected = 0.5 * (values[3, 3, 4] + values[3, 3, 0]) if periodic else 0.5 * values[3, 3, 4]
+    assert interpolate(values, edge, periodic)[0] == pytest.approx(expected)
+
+
+def test_mean_and_cov_match_a_per_cell_computation():
+    rng = np.random.default_rng(7)
+    b = BeliefGrid.normalised([0.02, -0.01, 3.0], [0.01, 0.02, 0.1], rng.uniform(size=(5, 6, 7)) ** 4)
+    q = b.poses().reshape(-1, 3)
+    p = b.probs.ravel()
+    th = np.arctan2((p * np.sin(q[:, 2])).sum(), (p * np.cos(q[:, 2])).sum())
+    m = np.array([(p * q[:, 0]).sum(), (p * q[:, 1]).sum(), th])
+    np.testing.assert_allclose(b.mean(), m, atol=1e-12)
+    d = q - m
+    d[:, 2] = wrap_angle(d[:, 2])
+    np.testing.assert_allclose(b.cov(), np.einsum("n,ni,nj->ij", p, d, d), atol=1e-12)
+
+
+def test_shift_matches_interpolating_at_composed_poses():
+    from rrg_cli.wrt.belief import interpolate
+
+    rng = np.random.default_rng(11)
+    b = BeliefGrid.normalised([0.01, 0.02, 0.5], GRID.spacing, rng.uniform(size=GRID.shape))
+    e, e0 = np.array([0.015, 0.01, 0.7]), np.array([-0.02, 0.0, -0.4])
+    s, _ = b.shifted(e, e0, GRID)
+    target = BeliefGrid.uniform(e0, GRID).poses()
+    expected = interpolate(b.probs, b.index_of(compose(compose(e, inverse(e0)), target)), False)
+    np.testing.assert_allclose(s.probs, expected / expected.sum(), rtol=1e-9)

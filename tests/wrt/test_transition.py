@@ -9,6 +9,7 @@ from rrg_cli.core.pose import wrap_angle
 from rrg_cli.wrt.belief import BeliefGrid
 from rrg_cli.wrt.transition import (
     bump_poses,
+    grid_bump,
     reorient,
     reorient_failure,
     transition,
@@ -89,6 +90,18 @@ def test_bump_pose_by_hand():
     expected = [0.1 + np.cos(dth) * ox - np.sin(dth) * oy, 0.01 + np.sin(dth) * ox + np.cos(dth) * oy - 0.02,
                 np.pi / 2 + dth]
     np.testing.assert_allclose(wb, expected, atol=1e-12)
+
+
+def test_grid_bump_matches_bump_poses_on_every_cell():
+    b = BeliefGrid.gaussian([0.03, -0.02, 2.9], [0.01, 0.01, 0.1], GRID)
+    pos, nrm = three_contacts()
+    com = np.array([0.015, -0.01, 0.05])
+    shift, size = grid_bump(b, pos, nrm, com, PARAMS)
+    wb = bump_poses(b.poses(), pos, nrm, com, PARAMS)
+    d = wb - b.poses()
+    d[..., 2] = wrap_angle(d[..., 2])
+    np.testing.assert_allclose(shift, d, atol=1e-12)
+    np.testing.assert_allclose(size, np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2 + (d[..., 2] / 10) ** 2), atol=1e-12)
 
 
 def test_vertical_push_moves_nothing():
