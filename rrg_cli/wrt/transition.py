@@ -1,9 +1,10 @@
 """The transition model: where the contacts of a WRT may have pushed the object (§3.8.5, §3.10.3).
 
 P(w'|w, τ(e)) = (1 − p_b)·N(δ(w, w'); 0, σ_s²) + p_b·N(δ(w_b(w), w'); 0, σ_b²), with δ the
-normalised distance (1 cm ≡ 0.1 rad) and w_b the "bumped" pose: unit forces pushing along
-−normal at the contacts, summed, translate the object a fixed distance per unit force and
-turn it a fixed angle per unit torque about its centre of mass.
+normalised distance (1 cm ≡ 0.1 rad), 1 − p_b shrunk as the bump grows (STAY_ZONE), and w_b
+the "bumped" pose: unit forces pushing along −normal at the contacts, summed, translate the
+object a fixed distance per unit force and turn it a fixed angle per unit torque about its
+centre of mass.
 
 Both Gaussians are truncated to the support box (2 cm, 2 cm, 0.2 rad) and are separable in
 x, y, θ, so the "stays" part is three 1-D filters, and the "bumped" part splats each cell's
