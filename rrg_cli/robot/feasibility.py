@@ -20,6 +20,7 @@ from ..core.object_config import WRTConfig
 from ..core.pose import rpy_matrix, se3
 from ..core.robot_config import Box, Capsule
 from ..geometry.hand import link_frames
+from .ik import reach_band, wrist_distance
 from .trajectory import JointPath, cartesian_path, consistent_chains, relax_start, waypoint_solutions, wrt_world_poses
 from .wam import Robot
 
@@ -32,7 +33,8 @@ class Feasibility:
     """Result of :func:`feasible`.
 
     joints: (n, 7) the consistent joint waypoints ((0, 7) when infeasible); path: the
-    Cartesian-interpolated joint subgoals for execution ((0, 7) when infeasible); poses: (n, 4, 4)
+    Cartesian-interpolated joint subgoals for execution ((0, 7) when infeasible) and
+    path_segment (m,) the waypoint segment each subgoal belongs to; poses: (n, 4, 4)
     the waypoints actually used (the start may have been relaxed); start_relaxed: fraction
     of the first segment the start slid (0 if not).
     """
@@ -42,6 +44,7 @@ class Feasibility:
     joints: np.ndarray
     seconds: float
     path: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
+    path_segment: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4)))
     start_relaxed: float = 0.0
 
@@ -185,14 +188,20 @@ def feasible_poses(robot: Robot, poses: np.ndarray, spread: float = 0.0, open_an
     missing = sols.unreachable()
     relaxed = 0.0
     if missing and missing[0] == 0 and 1 not in missing:
-        r = relax_start(robot, poses)
+        r = relax_start(robot, poses, sols)
         if r is not None:
-            poses, relaxed = r
-            sols = waypoint_solutions(robot, poses)
+            poses, sols, relaxed = r
             missing = sols.unreachable()
     if missing:
         i = missing[0]
-        why = "only outside the joint limits" if sols.reached[i].any() else "out of reach"
+        if sols.reached[i].any():
+            why = "reachable only outside the joint limits"
+        else:
+            lo, hi = reach_band(robot)
+            why = (
+                f"out of reach (its wrist centre would be {float(wrist_distance(robot, poses[i])):.3f} m from "
+                f"the shoulder; the arm reaches {lo:.3f}–{hi:.3f} m)"
+            )
         return _fail(f"waypoint {i} is {why}", t0, poses)
 
     checker = table_checker(robot)
@@ -208,7 +217,10 @@ def feasible_poses(robot: Robot, poses: np.ndarray, spread: float = 0.0, open_an
             k = int(path.segment[m])
             reason = f"'{name}' hits the table between waypoints {k} and {k + 1}"
             continue
-        return Feasibility(True, "feasible", chain, time.perf_counter() - t0, path=path.q, poses=poses, start_relaxed=relaxed)
+        return Feasibility(
+            True, "feasible", chain, time.perf_counter() - t0,
+            path=path.q, path_segment=path.segment, poses=poses, start_relaxed=relaxed,
+        )
     return _fail(reason, t0, poses)
 
 

@@ -44,6 +44,27 @@ def _check_structure(robot: Robot) -> None:
         )
 
 
+def _joint4_terms(robot: Robot) -> tuple[float, float, float]:
+    """|W|² = K + P sin θ4 + Q cos θ4: shoulder-to-wrist-centre distance against the elbow angle."""
+    dh = robot.dh
+    A3, A4, D3, D5 = dh["a"][2], dh["a"][3], dh["d"][2], dh["d"][4]
+    return A3**2 + A4**2 + D3**2 + D5**2, 2.0 * (A3 * D5 - D3 * A4), 2.0 * (A3 * A4 + D3 * D5)
+
+
+def reach_band(robot: Robot) -> tuple[float, float]:
+    """(nearest, farthest) distance of the wrist centre from the shoulder over all elbow angles, m."""
+    K, P, Q = _joint4_terms(robot)
+    r = np.hypot(P, Q)
+    return float(np.sqrt(max(K - r, 0.0))), float(np.sqrt(K + r))
+
+
+def wrist_distance(robot: Robot, T: np.ndarray) -> np.ndarray:
+    """Distance from the shoulder of the wrist centre a palm pose needs. (..., 4, 4) -> (...,)."""
+    F = np.linalg.inv(robot.base) @ np.asarray(T, float) @ np.linalg.inv(robot.flange_to_palm)
+    W = F[..., :3, 3] - robot.dh["d"][6] * F[..., :3, 2]
+    return np.linalg.norm(W, axis=-1)
+
+
 def wrap_into_limits(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Shift angles by multiples of 2π into [lower, lower + 2π); report whether ≤ upper.
 
@@ -71,8 +92,8 @@ def ik_candidates(robot: Robot, T: np.ndarray, q3: np.ndarray) -> tuple[np.ndarr
     """All closed-form solutions for palm poses T at the given joint-3 values.
 
     T: (..., 4, 4) world palm poses; q3: (..., s) (broadcast against the batch) or (s,).
-    Returns ``q (..., s*8, 7)``, ``reached (..., s*8)`` (a real solution exists, ignoring
-    limits) and ``ok (..., s*8)`` (reached, within joint limits, FK-verified).
+    Returns ``q (..., s*8, 7)``, ``reached (..., s*8)`` (the closed form has a real solution,
+    ignoring limits) and ``ok (..., s*8)`` (reached, within joint limits and FK-verified).
     """
     _check_structure(robot)
     T = np.asarray(T, float)
@@ -89,9 +110,7 @@ def ik_candidates(robot: Robot, T: np.ndarray, q3: np.ndarray) -> tuple[np.ndarr
     r2 = np.sum(W**2, axis=-1)
 
     # joint 4: |W|² = K + P sin θ4 + Q cos θ4   (θ are DH angles, i.e. q + offset)
-    K = A3**2 + A4**2 + D3**2 + D5**2
-    P = 2.0 * (A3 * D5 - D3 * A4)
-    Q = 2.0 * (A3 * A4 + D3 * D5)
+    K, P, Q = _joint4_terms(robot)
     Rpq = np.hypot(P, Q)
     c4arg = (r2 - K) / Rpq
     reach4 = np.abs(c4arg) <= 1.0 + 1e-9
@@ -154,17 +173,17 @@ def ik_candidates(robot: Robot, T: np.ndarray, q3: np.ndarray) -> tuple[np.ndarr
     reached = reached.reshape(batch + (2 * s * 4,))
 
     q, inside = wrap_into_limits(theta - off, robot.lower, robot.upper)
-    # FK-verify only the real solutions (degenerate branches fail here)
-    idx = np.nonzero(reached)
+    # FK-verify the real solutions within limits only (degenerate branches fail here)
+    idx = np.nonzero(reached & inside)
     Tt = np.broadcast_to(T[..., None, :, :], batch + (theta.shape[-2], 4, 4))[idx]
     pose = robot.palm_pose(q[idx])
     tol = robot.config.ik.tolerance
     good = (np.linalg.norm(pose[:, :3, 3] - Tt[:, :3, 3], axis=-1) < tol) & (
         np.linalg.norm(pose[:, :3, :3] - Tt[:, :3, :3], axis=(-2, -1)) < tol
     )
-    exact = np.zeros(reached.shape, bool)
-    exact[idx] = good
-    return q, exact, exact & inside
+    ok = np.zeros(reached.shape, bool)
+    ok[idx] = good
+    return q, reached, ok
 
 
 def solve_ik(robot: Robot, T: np.ndarray, seed: np.ndarray | None = None) -> np.ndarray | None:

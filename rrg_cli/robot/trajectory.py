@@ -18,7 +18,7 @@ import numpy as np
 
 from ..core.object_config import WRTConfig
 from ..core.pose import matrix, rpy_matrix, se3
-from .ik import ik_candidates, pose_error, refine_dls, rotation_error, sweep_values
+from .ik import ik_candidates, pose_error, reach_band, refine_dls, rotation_error, sweep_values, wrist_distance
 from .wam import Robot
 
 
@@ -101,24 +101,34 @@ def waypoint_solutions(robot: Robot, poses: np.ndarray) -> WaypointSolutions:
     return WaypointSolutions(q, ok, reached)
 
 
-def relax_start(robot: Robot, poses: np.ndarray) -> tuple[np.ndarray, float] | None:
+def relax_start(robot: Robot, poses: np.ndarray, sols: WaypointSolutions) -> tuple[np.ndarray, WaypointSolutions, float] | None:
     """B.2.3: slide an unreachable start along the first segment until it is reachable.
 
     Uses the alternative the thesis suggests (the closest reachable point on the Cartesian
     path towards the next waypoint) rather than an optimisation. Returns (poses with the
-    first replaced, fraction slid) or None when nothing within ``max_start_relax`` works.
+    first replaced, their solution sets, fraction slid) or None when nothing within
+    ``max_start_relax`` of the segment works.
     """
     limit = robot.config.trajectory.max_start_relax
     if len(poses) < 2 or limit <= 0:
         return None
     f = np.linspace(0.0, limit, 11)[1:]
     cand = interpolate_poses(poses[0], poses[1], f)
+    lo, hi = reach_band(robot)
+    d = wrist_distance(robot, cand)
     sweep = sweep_values(robot, robot.home[2:3])
-    for k in range(len(f)):  # nearest the intended start first; usually only a few are tried
-        if ik_candidates(robot, cand[k], sweep)[2].any():
+    # nearest the intended start first; the reach band rules most fractions out for free
+    for k in np.flatnonzero((d >= lo) & (d <= hi)):
+        q, reached, ok = ik_candidates(robot, cand[k : k + 1], sweep)
+        if ok.any():
             out = poses.copy()
             out[0] = cand[k]
-            return out, float(f[k])
+            new = WaypointSolutions(
+                np.concatenate([q, sols.q[1:]]),
+                np.concatenate([ok, sols.ok[1:]]),
+                np.concatenate([reached, sols.reached[1:]]),
+            )
+            return out, new, float(f[k])
     return None
 
 
