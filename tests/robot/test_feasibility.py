@@ -1,5 +1,4 @@
 import numpy as np
-import pytest
 
 from rrg_cli.core.object_config import WRTConfig
 from rrg_cli.core.pose import rpy_matrix, se3

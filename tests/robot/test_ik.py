@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from rrg_cli.core.pose import rpy_matrix, se3
 from rrg_cli.robot.ik import ik_candidates, refine_dls, solve_ik, sweep_values
@@ -63,3 +64,14 @@ def test_dls_converges_from_nearby(robot, rng):
     q1 = refine_dls(robot, T, q + rng.normal(0, 0.03, q.shape), iterations=30)
     err = np.linalg.norm(robot.palm_pose(q1)[:, :3, 3] - T[:, :3, 3], axis=-1)
     assert np.median(err) < 1e-4
+
+
+def test_reach_band_bounds_the_wrist_distance(robot, rng):
+    from rrg_cli.robot.ik import reach_band, wrist_distance
+
+    lo, hi = reach_band(robot)
+    assert hi == pytest.approx(np.hypot(0.55 + 0.3, 0.0), abs=0.01)
+    q = rng.uniform(robot.lower, robot.upper, size=(200, 7))
+    d = wrist_distance(robot, robot.palm_pose(q))
+    np.testing.assert_allclose(d, np.linalg.norm(robot.fk(q)[:, 5, :3, 3] - robot.base[:3, 3], axis=-1), atol=1e-12)
+    assert np.all((d >= lo - 1e-12) & (d <= hi + 1e-12))

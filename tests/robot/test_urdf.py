@@ -5,7 +5,6 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from rrg_cli.core.pose import rpy_matrix
 from rrg_cli.geometry.hand import link_frames
 from rrg_cli.robot import urdf as U
 
