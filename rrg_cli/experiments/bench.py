@@ -23,8 +23,8 @@ def _full_ray_set(scene: sweep.ObjectScene, hand, wrt, cells: np.ndarray) -> tup
     for ch in sweep.arm_chords(sweep.waypoint_matrices(wrt.waypoints)):
         pa = local @ ch.start[:3, :3].T + ch.start[:3, 3]
         pb = local @ ch.end[:3, :3].T + ch.end[:3, 3]
-        oa = sweep._to_cells(cells, pa[None].astype(np.float32)).reshape(-1, 3)
-        dv = sweep._vec_to_cells(cells, (pb - pa)[None].astype(np.float32)).reshape(-1, 3)
+        oa = np.stack(sweep._to_cells(cells, pa), axis=-1).reshape(-1, 3)
+        dv = np.stack(sweep._vec_to_cells(cells, pb - pa), axis=-1).reshape(-1, 3)
         L = np.maximum(np.linalg.norm(dv, axis=1), 1e-9).astype(np.float32)
         d = np.ascontiguousarray(dv / L[:, None], dtype=np.float32)
         t0 = time.perf_counter()

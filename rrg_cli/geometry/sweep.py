@@ -105,28 +105,37 @@ def arm_chords(poses: np.ndarray) -> list[Chord]:
     return chords
 
 
+# Points travel as struct-of-arrays: a tuple (x, y, z) of (m, k) float32 arrays, so that every
+# transform and bounding-box test is a handful of contiguous elementwise passes.
+
 def _to_cells(cells: np.ndarray, pts: np.ndarray):
-    """e-frame points into each cell's object frame. cells (m, 3), pts (m|1, k, 3) -> (m, k, 3) f32."""
+    """e-frame points into each cell's object frame. cells (m, 3), pts (k, 3) -> (x, y, z) (m, k)."""
     c = np.cos(cells[:, 2]).astype(np.float32)[:, None]
     s = np.sin(cells[:, 2]).astype(np.float32)[:, None]
-    dx = pts[..., 0] - cells[:, 0, None].astype(np.float32)
-    dy = pts[..., 1] - cells[:, 1, None].astype(np.float32)
-    out = np.empty(np.broadcast_shapes(dx.shape) + (3,), np.float32)
-    out[..., 0] = c * dx + s * dy
-    out[..., 1] = -s * dx + c * dy
-    out[..., 2] = pts[..., 2]
-    return out
+    pts = np.asarray(pts, np.float32)
+    dx = pts[None, :, 0] - cells[:, 0, None].astype(np.float32)
+    dy = pts[None, :, 1] - cells[:, 1, None].astype(np.float32)
+    z = np.broadcast_to(pts[None, :, 2], dx.shape)
+    return c * dx + s * dy, c * dy - s * dx, z
 
 
 def _vec_to_cells(cells: np.ndarray, vec: np.ndarray):
-    """Rotate e-frame vectors into each cell's object frame. (m, 3), (m|1, k, 3) -> (m, k, 3)."""
+    """Rotate e-frame vectors (k, 3) into each cell's object frame. -> (x, y, z) (m, k)."""
     c = np.cos(cells[:, 2]).astype(np.float32)[:, None]
     s = np.sin(cells[:, 2]).astype(np.float32)[:, None]
-    out = np.empty(np.broadcast_shapes(vec[..., 0].shape, c.shape) + (3,), np.float32)
-    out[..., 0] = c * vec[..., 0] + s * vec[..., 1]
-    out[..., 1] = -s * vec[..., 0] + c * vec[..., 1]
-    out[..., 2] = vec[..., 2]
-    return out
+    v = np.asarray(vec, np.float32)
+    vx, vy = v[None, :, 0], v[None, :, 1]
+    z = np.broadcast_to(v[None, :, 2], (len(cells), len(v)))
+    return c * vx + s * vy, c * vy - s * vx, z
+
+
+def _framed(R: np.ndarray, T: np.ndarray | None, pts: np.ndarray):
+    """Points (k, 3) through per-cell frames R (m, 3, 3), T (m, 3) (None: vectors). -> (x, y, z) (m, k)."""
+    out = []
+    for ax in range(3):
+        v = R[:, ax, 0, None] * pts[None, :, 0] + R[:, ax, 1, None] * pts[None, :, 1] + R[:, ax, 2, None] * pts[None, :, 2]
+        out.append(v if T is None else v + T[:, ax, None])
+    return tuple(out)
 
 
 def _from_cells(cells: np.ndarray, pts: np.ndarray, vectors: bool = False):
@@ -143,52 +152,62 @@ def _near_box(cells, centre_a, centre_b, radius, lo, hi):
     """Cells where a sphere of ``radius`` swept from centre_a to centre_b (e-frame, (3,)) can
     touch the object's bounding box. -> (m,) bool. Conservative: tests the segment's bounding
     box in each cell's frame against the object box grown by the radius."""
-    pa = _to_cells(cells, centre_a[None, None, :].astype(np.float32))[:, 0]
-    pb = _to_cells(cells, centre_b[None, None, :].astype(np.float32))[:, 0]
-    smin = np.minimum(pa, pb) - radius
-    smax = np.maximum(pa, pb) + radius
-    return np.all((smax >= lo) & (smin <= hi), axis=1)
+    pa = _to_cells(cells, centre_a[None, :])
+    pb = _to_cells(cells, centre_b[None, :])
+    ok = np.ones(len(cells), bool)
+    for ax in range(3):
+        ok &= (np.maximum(pa[ax][:, 0], pb[ax][:, 0]) + radius >= lo[ax])
+        ok &= (np.minimum(pa[ax][:, 0], pb[ax][:, 0]) - radius <= hi[ax])
+    return ok
 
 
-def _cast(scene: ObjectScene, oa: np.ndarray, dv: np.ndarray):
-    """Cast chords given in the cells' object frames. oa, dv: (m, k, 3) start and displacement.
+@dataclass(frozen=True)
+class Hits:
+    """The first hit of each cell that was hit: rows into the cast cells, and per row the
+    hand point, the fraction t along the chord, the object-frame position and normal."""
 
-    Only chords whose bounding box meets the object's are handed to embree. Returns
-    (tri (m, k) int, t (m, k) fraction of the chord, inf where nothing was hit).
-    """
-    m, k = oa.shape[:2]
-    ob = oa + dv
+    rows: np.ndarray
+    point: np.ndarray
+    t: np.ndarray
+    pos: np.ndarray
+    nrm: np.ndarray
+
+
+def _cast(scene: ObjectScene, o, d) -> Hits:
+    """Cast chords given in the cells' object frames: starts ``o`` and displacements ``d``,
+    each (x, y, z) of (m, k). Only chords whose bounding box meets the object's go to embree;
+    then each cell keeps its earliest hit."""
+    m, k = o[0].shape
     lo, hi = scene.lo, scene.hi
-    maybe = np.all((np.maximum(oa, ob) >= lo) & (np.minimum(oa, ob) <= hi), axis=2)
-    length = np.sqrt(np.einsum("...i,...i->...", dv, dv))
-    maybe &= length > 1e-7
-    tri = np.full((m, k), -1, np.int32)
-    t = np.full((m, k), np.inf, np.float32)
-    idx = np.flatnonzero(maybe.ravel())
-    if len(idx):
-        L = length.ravel()[idx]
-        dirs = dv.reshape(-1, 3)[idx] / L[:, None]
-        hit_tri, hit_d = scene.cast(oa.reshape(-1, 3)[idx], dirs, L)
-        hit = hit_tri >= 0
-        tri.ravel()[idx[hit]] = hit_tri[hit]
-        t.ravel()[idx[hit]] = hit_d[hit] / L[hit]
-    return tri, t
-
-
-def _first_hits(scene, tri, t, oa, dv):
-    """Per cell: earliest hit among its points. -> (has (m,), t (m,), point (m,), pos (m,3), nrm (m,3)) object frame."""
-    point = np.argmin(t, axis=1)
-    rows = np.arange(len(t))
-    tmin = t[rows, point]
-    has = np.isfinite(tmin)
-    pos = oa[rows, point] + np.where(has, tmin, 0)[:, None] * dv[rows, point]
-    faces = tri[rows, point]
-    nrm = np.zeros((len(t), 3), np.float32)
-    nrm[has] = scene.face_normals[faces[has]]
+    maybe = None
+    for ax in range(3):
+        a, b = o[ax], o[ax] + d[ax]
+        cond = (np.maximum(a, b) >= lo[ax]) & (np.minimum(a, b) <= hi[ax])
+        maybe = cond if maybe is None else maybe & cond
+    idx = np.flatnonzero(maybe)
+    empty = Hits(np.zeros(0, int), np.zeros(0, int), np.zeros(0, np.float32), np.zeros((0, 3)), np.zeros((0, 3)))
+    if not len(idx):
+        return empty
+    O = np.stack([c.reshape(-1)[idx] for c in o], axis=1)
+    D = np.stack([c.reshape(-1)[idx] for c in d], axis=1)
+    L = np.sqrt(np.einsum("ij,ij->i", D, D))
+    moving = L > 1e-7
+    if not moving.all():
+        idx, O, D, L = idx[moving], O[moving], D[moving], L[moving]
+    tri, dist = scene.cast(O, D / L[:, None], L)
+    hit = tri >= 0
+    if not hit.any():
+        return empty
+    idx, tri, t, O, D = idx[hit], tri[hit], dist[hit] / L[hit], O[hit], D[hit]
+    rows, point = idx // k, idx % k
+    order = np.lexsort((t, rows))
+    first = order[np.unique(rows[order], return_index=True)[1]]
+    nrm = scene.face_normals[tri[first]].copy()
     # a scan's faces may point either way: the contact normal faces back along the motion
-    flip = np.einsum("ij,ij->i", nrm, dv[rows, point]) > 0
+    flip = np.einsum("ij,ij->i", nrm, D[first]) > 0
     nrm[flip] *= -1
-    return has, tmin, point, pos, nrm
+    pos = O[first] + t[first, None] * D[first]
+    return Hits(rows[first], point[first], t[first], pos, nrm)
 
 
 def _interp_pose(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -266,19 +285,16 @@ def simulate(
             continue
         pa = local @ ch.start[:3, :3].T + ch.start[:3, 3]
         pb = local @ ch.end[:3, :3].T + ch.end[:3, 3]
-        oa = _to_cells(cells[idx], pa[None].astype(np.float32))
-        dv = _vec_to_cells(cells[idx], (pb - pa)[None].astype(np.float32))
-        tri, t = _cast(scene, oa, dv)
-        has, tmin, point, pos, nrm = _first_hits(scene, tri, t, oa, dv)
-        if not has.any():
+        h = _cast(scene, _to_cells(cells[idx], pa), _vec_to_cells(cells[idx], pb - pa))
+        if not len(h.rows):
             continue
-        hit = idx[has]
+        hit = idx[h.rows]
         active[hit] = False
         stop_chord[hit] = ci
-        contact_point[hit, 0] = point[has]
-        contact_pos[hit, 0] = _from_cells(cells[hit], pos[has])
-        contact_nrm[hit, 0] = _from_cells(cells[hit], nrm[has], vectors=True)
-        stop_pose[hit] = _interp_pose(ch.start, ch.end, tmin[has].astype(np.float64))
+        contact_point[hit, 0] = h.point
+        contact_pos[hit, 0] = _from_cells(cells[hit], h.pos)
+        contact_nrm[hit, 0] = _from_cells(cells[hit], h.nrm, vectors=True)
+        stop_pose[hit] = _interp_pose(ch.start, ch.end, h.t.astype(np.float64))
 
     finger_angle = np.tile(opened, (m, 1)).astype(np.float32)
     if close:
@@ -321,28 +337,26 @@ def _close_fingers(scene, hand, spread, open_angle, cells, stop_pose, contact_po
         local = finger_points(hand, k, spread, qs).astype(np.float32)  # (steps + 1, p, 3)
         first_index = np.flatnonzero(point_finger == k)[0]
         # a finger that made the arm's first contact is already pressed against the object
-        moving = (contact_point[:, 0] < 0) | (point_finger[np.maximum(contact_point[:, 0], 0)] != k)
-        live = np.flatnonzero(moving)
+        live = (contact_point[:, 0] < 0) | (point_finger[np.maximum(contact_point[:, 0], 0)] != k)
         finger_angle[live, k] = q_max
+        # per closing chord, a sphere around the finger's points, placed in every cell at once
+        both = np.concatenate([local[:-1], local[1:]], axis=1)  # (steps, 2p, 3)
+        centres = both.mean(axis=1)
+        radii = np.max(np.linalg.norm(both - centres[:, None], axis=2), axis=1) + 1e-3
+        cc = R @ centres.T.astype(np.float32) + T[:, :, None]  # (m, 3, steps)
+        near_all = np.ones(cc[:, 0].shape, bool)
+        for ax in range(3):
+            near_all &= (cc[:, ax] + radii >= scene.lo[ax]) & (cc[:, ax] - radii <= scene.hi[ax])
         for j in range(n_steps):
-            if not len(live):
-                break
-            a, b = local[j], local[j + 1]
-            centre = 0.5 * (a.mean(0) + b.mean(0))
-            radius = float(np.max(np.linalg.norm(np.concatenate([a, b]) - centre, axis=1))) + 1e-3
-            cc = np.einsum("mij,j->mi", R[live], centre) + T[live]
-            near = live[np.all((cc + radius >= scene.lo) & (cc - radius <= scene.hi), axis=1)]
+            near = np.flatnonzero(live & near_all[:, j])
             if not len(near):
                 continue
-            Rn = R[near].transpose(0, 2, 1)
-            oa = a[None] @ Rn + T[near][:, None, :]
-            dv = (b - a)[None] @ Rn
-            tri, t = _cast(scene, oa, dv)
-            has, tmin, point, pos, nrm = _first_hits(scene, tri, t, oa, dv)
-            if has.any():
-                hit = near[has]
-                finger_angle[hit, k] = qs[j] + tmin[has] * (qs[j + 1] - qs[j])
-                contact_point[hit, 1 + k] = first_index + point[has]
-                contact_pos[hit, 1 + k] = _from_cells(cells[hit], pos[has])
-                contact_nrm[hit, 1 + k] = _from_cells(cells[hit], nrm[has], vectors=True)
-                live = np.setdiff1d(live, hit, assume_unique=True)
+            a, b = local[j], local[j + 1]
+            h = _cast(scene, _framed(R[near], T[near], a), _framed(R[near], None, b - a))
+            if len(h.rows):
+                hit = near[h.rows]
+                finger_angle[hit, k] = qs[j] + h.t * (qs[j + 1] - qs[j])
+                contact_point[hit, 1 + k] = first_index + h.point
+                contact_pos[hit, 1 + k] = _from_cells(cells[hit], h.pos)
+                contact_nrm[hit, 1 + k] = _from_cells(cells[hit], h.nrm, vectors=True)
+                live[hit] = False

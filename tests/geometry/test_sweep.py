@@ -93,8 +93,8 @@ def test_pruned_casting_finds_every_hit_of_the_full_ray_set(hand):
     for ci, ch in enumerate(sweep.arm_chords(wps)):
         pa = local @ ch.start[:3, :3].T + ch.start[:3, 3]
         pb = local @ ch.end[:3, :3].T + ch.end[:3, 3]
-        oa = sweep._to_cells(cells, pa[None].astype(np.float32))
-        dv = sweep._vec_to_cells(cells, (pb - pa)[None].astype(np.float32))
+        oa = np.stack(sweep._to_cells(cells, pa), axis=-1)
+        dv = np.stack(sweep._vec_to_cells(cells, pb - pa), axis=-1)
         L = np.maximum(np.linalg.norm(dv, axis=2), 1e-12)
         tri, d = scene.cast(oa.reshape(-1, 3), (dv / L[..., None]).reshape(-1, 3), L.ravel())
         hit = (tri.reshape(L.shape) >= 0).any(axis=1)
