@@ -10,6 +10,11 @@ ATTR_VERSION = "rrg_version"
 ATTR_COMPLETE = "complete"
 
 # --- geometry: signed-distance fields (stage "sdf") ---------------------------------------
+SDF_GROUP = "sdf"  # group holding one field
+SDF_ORIGIN = "origin"  # attr (3,): centre of voxel (0, 0, 0), object frame, m
+SDF_SPACING = "spacing"  # attr: voxel size, m
+SDF_VALUES = "values"  # dataset (nx, ny, nz) float32: signed distance, negative inside
+SDF_NORMALS = "normals"  # dataset (nx, ny, nz, 3) float32: outward normal of the closest surface point
 
 # --- wrt: Ω tables and observation clusters (stage "omega") --------------------------------
 OMEGA_TABLE = "omega"  # group: per-cell simulated outcomes (arrays named after OmegaTable fields)
