@@ -56,7 +56,10 @@ class WRTConfig(Strict):
     waypoints: list[Waypoint] = Field(min_length=2)
     spread: float = Field(0.0, ge=0.0, le=3.1416, description="BarrettHand spread angle, rad")
     close: bool = True
-    open_angle: float = Field(0.0, ge=0.0, le=1.5, description="finger angle while moving, rad")
+    # Negative: proximal links opened past parallel to the palm normal (the BH8-280 proximal joint
+    # opens out towards the palm plane), which widens the mouth between the inward-bent fingertips
+    # enough for a handle or a can to enter the hand (App. C hand model).
+    open_angle: float = Field(0.0, ge=-1.0, le=1.5, description="finger angle while moving, rad")
     rotation: Optional[float] = Field(None, description="reorient only: object rotation about +z, rad")
     lift: float = Field(0.05, ge=0.0, description="reorient only: lift height before rotating, m")
 

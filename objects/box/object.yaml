@@ -1,0 +1,51 @@
+# Tall cardboard box standing on end (5 x 8 x 21 cm).
+name: box
+description: tall box standing upright; goal = side grasp across its 8 cm width
+mesh:
+  recipe: {kind: box, size: [0.05, 0.08, 0.21]}
+mass: 0.3
+friction: 0.5
+resting_pose: [0, 0, 0]
+goal:                          # Fig. 4-5
+  x_tol: 0.015
+  y_tol: 0.015
+  theta_tol: 0.1
+  contacts:
+    - {sensors: [f3_prox_pad, f3_dist_pad, f3_tip], near: [0, 0.04, 0.1], radius: 0.04}
+    - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [0, -0.04, 0.075], radius: 0.04}
+    - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0, -0.04, 0.125], radius: 0.04}
+wrts:
+  # Side grasp from behind (rpy 0, π/2, 0): F3 on the +y face, F1/F2 on the -y face.
+  - name: goal
+    kind: goal
+    waypoints:
+      - {xyz: [-0.35, 0, 0.38], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.3, 0, 0.1], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.033, 0, 0.1], rpy: [0.0, 1.5708, 0.0]}
+    spread: 0.0
+    close: true
+    open_angle: -0.3
+  # Top-down across the -x edge (yaw π/2: F3 over the top, F1/F2 outside the -x face):
+  # F3 lands on the top, then F1/F2 close onto the -x face: localises x and θ.
+  - name: info1
+    kind: info
+    waypoints:
+      - {xyz: [-0.045, 0, 0.38], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [-0.045, 0, 0.32], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [-0.045, 0, 0.24], rpy: [3.1416, 0.0, 1.5708]}
+    spread: 0.0
+    close: true
+  # Horizontal sweep along -y across the workspace at low height, palm leading (rpy π/2, 0, 0
+  # faces the palm to -y), fingers held closed (§3.10.4).
+  - name: sweep
+    kind: sweep
+    waypoints:
+      - {xyz: [0, 0.42, 0.2], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+    spread: 0.0
+    close: false
+    open_angle: 1.5
+uncertainty:
+  high: {sigma: [0.05, 0.05, 0.5236], grid: {shape: [31, 31, 25], spacing: [0.01, 0.01, 0.1]}}
+  low:  {sigma: [0.01, 0.01, 0.0524], grid: {shape: [31, 31, 25], spacing: [0.0025, 0.0025, 0.01]}}

@@ -1,0 +1,106 @@
+# Brita water-filter pitcher (13 cm across, 25 cm tall) with a thin D handle on its -y side
+# (§4.3.1, Fig. 4-3). Object frame: body axis at the origin (origin: as_is).
+name: brita
+description: Brita pitcher; goal = grasp of the handle, F3 through the loop
+mesh:
+  recipe:
+    kind: pitcher
+    radius: 0.065
+    height: 0.25
+    wall: 0.004
+    bottom: 0.005
+    handle_gap: 0.065
+    handle_width: 0.018        # along x (the approach)
+    handle_depth: 0.014        # along y (across the fingers): thin enough to pass between the tips
+    handle_bottom: 0.08
+    handle_top: 0.24
+    handle_azimuth: -1.5708
+  origin: as_is
+mass: 1.2
+friction: 0.5
+resting_pose: [0, 0.08, 0]
+goal:                          # Fig. 4-5
+  x_tol: 0.05
+  y_tol: 0.05
+  theta_tol: 0.5
+  contacts:
+    - {sensors: [f3_prox_pad, f3_dist_pad, f3_tip], near: [0, -0.13, 0.16], radius: 0.04}
+    - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [0, -0.144, 0.135], radius: 0.04}
+    - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0, -0.144, 0.185], radius: 0.04}
+wrts:
+  # Handle grasp from behind (rpy 0, π/2, 0: thumb +y): palm centred on the handle bar, F3 through
+  # the loop between bar and body, F1/F2 outside; the fingers close on the 1.4 cm bar.
+  - name: goal
+    kind: goal
+    waypoints:
+      - {xyz: [-0.4, -0.137, 0.35], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.3, -0.137, 0.16], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.035, -0.137, 0.16], rpy: [0.0, 1.5708, 0.0]}
+    spread: 0.0
+    close: true
+  # Top-down into the open top: the fingers meet the rim or the inner wall (x and y).
+  - name: info1
+    kind: info
+    waypoints:
+      - {xyz: [0, 0, 0.42], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0, 0.34], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0, 0.27], rpy: [3.1416, 0.0, 0.0]}
+    spread: 0.0
+    close: true
+  # Side approach to the -x side of the body: fingertips then palm meet the wall (x).
+  - name: info2
+    kind: info
+    waypoints:
+      - {xyz: [-0.4, 0, 0.4], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.3, 0, 0.12], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.06, 0, 0.12], rpy: [0.0, 1.5708, 0.0]}
+    spread: 0.0
+    close: true
+    open_angle: -0.3
+  # Top-down pinch of the +x rim (yaw -π/2: F3 inside, F1/F2 outside): x, and y from the rim's
+  # curvature; the grasp from above that also serves to rotate the pitcher (info3_reorient).
+  - name: info3
+    kind: info
+    waypoints:
+      - {xyz: [0.063, 0, 0.48], rpy: [3.1416, 0.0, -1.5708]}
+      - {xyz: [0.063, 0, 0.4], rpy: [3.1416, 0.0, -1.5708]}
+      - {xyz: [0.063, 0, 0.342], rpy: [3.1416, 0.0, -1.5708]}
+    spread: 0.0
+    close: true
+    open_angle: -0.3
+  # info3's grasp, then lift and turn the pitcher by +0.5 rad about +z (§3.10.3).
+  - name: info3_reorient
+    kind: reorient
+    rotation: 0.5
+    waypoints:
+      - {xyz: [0.063, 0, 0.48], rpy: [3.1416, 0.0, -1.5708]}
+      - {xyz: [0.063, 0, 0.4], rpy: [3.1416, 0.0, -1.5708]}
+      - {xyz: [0.063, 0, 0.342], rpy: [3.1416, 0.0, -1.5708]}
+    spread: 0.0
+    close: true
+    open_angle: -0.3
+  # Horizontal sweep along -y across the workspace at low height, palm leading (rpy π/2, 0, 0
+  # faces the palm to -y), fingers held closed (§3.10.4).
+  - name: sweep
+    kind: sweep
+    waypoints:
+      - {xyz: [0, 0.42, 0.2], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+    spread: 0.0
+    close: false
+    open_angle: 1.5
+  # Top-down across the handle's top strut (yaw π/2: fingers close along x on the 1.8 cm strut):
+  # localises x and θ.
+  - name: info4
+    kind: info
+    waypoints:
+      - {xyz: [0, -0.1, 0.45], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [0, -0.1, 0.36], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [0, -0.1, 0.27], rpy: [3.1416, 0.0, 1.5708]}
+    spread: 0.0
+    close: true
+    open_angle: -0.2
+uncertainty:
+  high: {sigma: [0.05, 0.05, 0.5236], grid: {shape: [31, 31, 25], spacing: [0.01, 0.01, 0.1]}}
+  low:  {sigma: [0.01, 0.01, 0.0524], grid: {shape: [31, 31, 25], spacing: [0.0025, 0.0025, 0.01]}}

@@ -1,0 +1,48 @@
+# Plastic tumbler without a handle (7.2 cm across the rim, 9.5 cm tall).
+name: cup
+description: open cup; goal = enveloping side grasp
+mesh:
+  recipe: {kind: cup, top_radius: 0.036, bottom_radius: 0.028, height: 0.095, wall: 0.003, bottom: 0.004}
+mass: 0.1
+friction: 0.5
+resting_pose: [0, 0, 0]
+goal:                          # Fig. 4-5
+  x_tol: 0.01
+  y_tol: 0.01
+  theta_tol: null
+  contacts: []
+wrts:
+  # Enveloping grasp from behind (rpy 0, π/2, 0: thumb +y), cup axis 4.5 cm in front of the palm.
+  - name: goal
+    kind: goal
+    waypoints:
+      - {xyz: [-0.35, 0, 0.3], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.3, 0, 0.055], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.045, 0, 0.055], rpy: [0.0, 1.5708, 0.0]}
+    spread: 0.0
+    close: true
+    open_angle: -0.3
+  # Top-down into the cup: fingertips dip in (or land on the rim); closing presses them on the
+  # inner wall (localises x and y).
+  - name: info1
+    kind: info
+    waypoints:
+      - {xyz: [0, 0, 0.27], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0, 0.2], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0, 0.15], rpy: [3.1416, 0.0, 0.0]}
+    spread: 0.0
+    close: true
+  # Horizontal sweep along -y across the workspace at low height, palm leading (rpy π/2, 0, 0
+  # faces the palm to -y), fingers held closed (§3.10.4).
+  - name: sweep
+    kind: sweep
+    waypoints:
+      - {xyz: [0, 0.42, 0.2], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+    spread: 0.0
+    close: false
+    open_angle: 1.5
+uncertainty:
+  high: {sigma: [0.05, 0.05, 0.5236], grid: {shape: [31, 31, 25], spacing: [0.01, 0.01, 0.1]}}
+  low:  {sigma: [0.01, 0.01, 0.0524], grid: {shape: [31, 31, 25], spacing: [0.0025, 0.0025, 0.01]}}

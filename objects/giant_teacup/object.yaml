@@ -1,0 +1,76 @@
+# Oversized teacup (18 cm across, 14 cm tall) with a thin ring handle (1 cm) on its -y side.
+# Object frame: cup axis at the origin (origin: as_is), so the handle does not shift it.
+name: giant_teacup
+description: giant teacup; goal = grasp of the thin handle with F3 through the loop
+mesh:
+  recipe:
+    kind: teacup
+    top_radius: 0.09
+    bottom_radius: 0.065
+    height: 0.14
+    wall: 0.006
+    bottom: 0.008
+    handle_radius: 0.045
+    handle_thickness: 0.01
+    handle_height: 0.07
+    handle_offset: 0.03
+    handle_azimuth: -1.5708
+  origin: as_is
+mass: 0.8
+friction: 0.5
+resting_pose: [0, 0.08, 0]
+goal:                          # Fig. 4-5
+  x_tol: 0.05
+  y_tol: 0.05
+  theta_tol: 0.5
+  contacts:
+    - {sensors: [f3_prox_pad, f3_dist_pad, f3_tip], near: [0, -0.1475, 0.07], radius: 0.04}
+    - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [0, -0.1575, 0.045], radius: 0.04}
+    - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0, -0.1575, 0.095], radius: 0.04}
+wrts:
+  # Handle grasp from behind (rpy 0, π/2, 0: thumb +y): the palm centred on the handle's outer arc,
+  # F3 passes through the loop (between handle and cup), F1/F2 outside; the 1 cm ring enters
+  # between the straight fingers' tips, then they close on it.
+  - name: goal
+    kind: goal
+    waypoints:
+      - {xyz: [-0.4, -0.1525, 0.35], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.3, -0.1525, 0.07], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.03, -0.1525, 0.07], rpy: [0.0, 1.5708, 0.0]}
+    spread: 0.0
+    close: true
+  # Top-down into the cup: closing presses the fingers on the inner wall (x and y).
+  - name: info1
+    kind: info
+    waypoints:
+      - {xyz: [0, 0, 0.32], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0, 0.25], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0, 0.17], rpy: [3.1416, 0.0, 0.0]}
+    spread: 0.0
+    close: true
+    open_angle: -0.3
+  # Side approach to the -x side of the cup, away from the handle: fingertips then palm meet
+  # the wall (x, and θ only through the handle if a finger catches it).
+  - name: info2
+    kind: info
+    waypoints:
+      - {xyz: [-0.4, 0, 0.35], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.3, 0, 0.1], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.06, 0, 0.1], rpy: [0.0, 1.5708, 0.0]}
+    spread: 0.0
+    close: true
+    open_angle: -0.3
+  # Horizontal sweep along -y across the workspace at low height, palm leading (rpy π/2, 0, 0
+  # faces the palm to -y), fingers held closed (§3.10.4).
+  - name: sweep
+    kind: sweep
+    waypoints:
+      - {xyz: [0, 0.42, 0.2], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+    spread: 0.0
+    close: false
+    open_angle: 1.5
+uncertainty:
+  high: {sigma: [0.05, 0.05, 0.5236], grid: {shape: [31, 31, 25], spacing: [0.01, 0.01, 0.1]}}
+  low:  {sigma: [0.01, 0.01, 0.0524], grid: {shape: [31, 31, 25], spacing: [0.0025, 0.0025, 0.01]}}

@@ -1,0 +1,88 @@
+# Cordless power drill (§4.2.1, Fig. 4-3): stands on its battery pack; vertical ~4 cm handle;
+# motor body on top pointing +x, chuck in front. Object frame: origin on the table under the
+# handle axis (origin: as_is), so θ turns the drill about its handle.
+name: powerdrill
+description: cordless drill on its battery; goal = power grasp of the handle, trigger finger ready
+mesh:
+  recipe:
+    kind: power_drill
+    battery_size: [0.11, 0.08, 0.075]
+    battery_offset: 0.02
+    handle_radius: 0.02
+    handle_length: 0.12        # battery top z = 0.075 to motor bottom z = 0.195
+    motor_radius: 0.03         # motor axis at z = 0.225
+    motor_length: 0.20
+    motor_rear: 0.04           # motor body reaches 4 cm behind the handle axis
+    chuck_radius: 0.02
+    chuck_length: 0.05         # chuck front at x = 0.21
+  origin: as_is
+mass: 1.5
+friction: 0.6
+com: [0.04, 0.0, 0.11]
+resting_pose: [-0.05, 0.0, 0.0]
+goal:                          # Fig. 4-5: 1 cm, 1 cm, 0.1 rad, contacts required
+  x_tol: 0.01
+  y_tol: 0.01
+  theta_tol: 0.1
+  contacts:                    # F3 on the +y side of the handle, F1 and F2 wrapping the -y side
+    - {sensors: [f3_prox_pad, f3_dist_pad, f3_tip], near: [0.0, 0.02, 0.135], radius: 0.04}
+    - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [0.0, -0.02, 0.11], radius: 0.04}
+    - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0.0, -0.02, 0.16], radius: 0.04}
+wrts:
+  # Power grasp from behind: palm +z along +x (rpy 0, π/2, 0: thumb +y), handle 3 cm in front
+  # of the palm face. Starts high above the drill (outside the 95 % region, App. B.1.1),
+  # drops behind it, then drives in and closes.
+  - name: goal
+    kind: goal
+    waypoints:
+      - {xyz: [-0.35, 0.0, 0.42], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.25, 0.0, 0.135], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.03, 0.0, 0.135], rpy: [0.0, 1.5708, 0.0]}
+    spread: 0.0
+    close: true
+    open_angle: -0.2           # fingers opened out so the 4 cm handle enters between the tips
+  # Top-down onto the chuck end (yaw π/2: F3 in front of the chuck face, F1/F2 behind it,
+  # spread apart) so fingers land on the chuck's round side and its flat front face:
+  # informative in x, y and θ, but small enough to miss under high uncertainty.
+  - name: info1
+    kind: info
+    waypoints:
+      - {xyz: [0.19, 0.0, 0.42], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [0.19, 0.0, 0.36], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [0.19, 0.0, 0.30], rpy: [3.1416, 0.0, 1.5708]}
+    spread: 0.6
+    close: true
+  # Top-down across the rear of the motor body above the handle, fingers closing along x:
+  # F1/F2 come down behind the motor's rear face, F3 on its top. Localises x and θ and rarely
+  # misses, so it funnels for info1 (§4.2.1).
+  - name: info2
+    kind: info
+    waypoints:
+      - {xyz: [-0.045, 0.0, 0.42], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [-0.045, 0.0, 0.36], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [-0.045, 0.0, 0.30], rpy: [3.1416, 0.0, 1.5708]}
+    spread: 0.0
+    close: true
+  - name: info2_reorient
+    kind: reorient
+    rotation: 0.5
+    waypoints:
+      - {xyz: [-0.045, 0.0, 0.42], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [-0.045, 0.0, 0.36], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [-0.045, 0.0, 0.30], rpy: [3.1416, 0.0, 1.5708]}
+    spread: 0.0
+    close: true
+  # Horizontal sweep along -y across the workspace at battery height, palm leading (rpy π/2,0,0
+  # faces the palm to -y), fingers held closed.
+  - name: sweep
+    kind: sweep
+    waypoints:
+      - {xyz: [0.03, 0.42, 0.20], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0.03, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0.03, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+    spread: 0.0
+    close: false
+    open_angle: 1.5
+uncertainty:
+  high: {sigma: [0.05, 0.05, 0.5236], grid: {shape: [31, 31, 25], spacing: [0.01, 0.01, 0.1]}}
+  low:  {sigma: [0.01, 0.01, 0.0524], grid: {shape: [31, 31, 25], spacing: [0.0025, 0.0025, 0.01]}}

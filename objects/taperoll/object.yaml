@@ -1,0 +1,49 @@
+# Roll of masking tape lying flat (7.6 cm core, 1.2 cm of tape, 4.8 cm wide).
+name: taperoll
+description: roll of tape lying flat; goal = pinch of the ring wall, thumb in the hole
+mesh:
+  recipe: {kind: tube, outer_radius: 0.05, inner_radius: 0.038, height: 0.048}
+mass: 0.15
+friction: 0.6
+resting_pose: [0, 0, 0]
+goal:                          # Fig. 4-5
+  x_tol: 0.02
+  y_tol: 0.02
+  theta_tol: null
+  contacts: []
+wrts:
+  # Top-down over the +y side of the wall (yaw 0): F3 goes down into the hole, F1/F2 outside;
+  # closing pinches the wall between them.
+  - name: goal
+    kind: goal
+    waypoints:
+      - {xyz: [0, 0.044, 0.23], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0.044, 0.17], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0.044, 0.13], rpy: [3.1416, 0.0, 0.0]}
+    spread: 0.0
+    close: true
+    open_angle: -0.3
+  # Top-down into the hole: the fingertips go in and closing presses them on the inner wall
+  # (localises x and y).
+  - name: info1
+    kind: info
+    waypoints:
+      - {xyz: [0, 0, 0.23], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0, 0.17], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0, 0.125], rpy: [3.1416, 0.0, 0.0]}
+    spread: 0.0
+    close: true
+  # Horizontal sweep along -y across the workspace at low height, palm leading (rpy π/2, 0, 0
+  # faces the palm to -y), fingers held closed (§3.10.4).
+  - name: sweep
+    kind: sweep
+    waypoints:
+      - {xyz: [0, 0.42, 0.2], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+    spread: 0.0
+    close: false
+    open_angle: 1.5
+uncertainty:
+  high: {sigma: [0.05, 0.05, 0.5236], grid: {shape: [31, 31, 25], spacing: [0.01, 0.01, 0.1]}}
+  low:  {sigma: [0.01, 0.01, 0.0524], grid: {shape: [31, 31, 25], spacing: [0.0025, 0.0025, 0.01]}}
