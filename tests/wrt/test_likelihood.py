@@ -1,0 +1,128 @@
+"""Observation likelihood over the belief grid (§3.8.3) on the hand-checkable box."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from rrg_cli.core import pose
+from rrg_cli.core.errors import ConfigError
+from rrg_cli.core.hand_config import load_hand
+from rrg_cli.core.observation import Contact, Observation
+from rrg_cli.geometry.hand import hand_model
+from rrg_cli.geometry.sdf import build_sdf, query
+from rrg_cli.wrt.likelihood import (contact_loglik, observation_loglik, penetration_depth,
+                                    swept_loglik)
+
+EXT = np.array([0.10, 0.06, 0.12])  # the box: +x face at x = 0.05 in its own frame
+
+
+@pytest.fixture(scope="module")
+def sdf():
+    m = trimesh.creation.box(extents=EXT)
+    m.apply_translation([0, 0, EXT[2] / 2])
+    return build_sdf(m, spacing=0.004, margin=0.05)
+
+
+@pytest.fixture(scope="module")
+def hand():
+    return hand_model(load_hand())
+
+
+def grid(n_xy=31, n_th=25, step=0.01, dth=0.1):
+    g = (np.arange(n_xy) - n_xy // 2) * step
+    t = (np.arange(n_th) - n_th // 2) * dth
+    X, Y, T = np.meshgrid(g, g, t, indexing="ij")
+    return np.stack([X, Y, T], -1).reshape(-1, 3)
+
+
+def test_fingertip_contact_peaks_where_the_face_passes_through_it(sdf):
+    cells = grid()
+    # a fingertip touched the +x face of the box at the grid centre, normal +x
+    pos, nrm = np.array([[0.05, 0.0, 0.06]]), np.array([[1.0, 0.0, 0.0]])
+    ll = contact_loglik(sdf, cells, pos, nrm, np.array([0.0071]), np.array([0.5236])).reshape(31, 31, 25)
+    # θ = 0 slice: the face passes through the contact for x = 0 and any |y| ≤ 3 cm
+    zero = ll[:, :, 12]
+    assert np.argmax(zero[:, 15]) == 15
+    consistent = zero[15, 13:18]  # y ∈ [-2, 2] cm (at ±3 cm the contact sits on an edge)
+    assert np.ptp(consistent) < 0.5
+    # falls off across the face: a cm either way costs ~ (1 / 0.71)² / 2 ≈ 1
+    assert zero[14, 15] < zero[15, 15] - 0.7 and zero[16, 15] < zero[15, 15] - 0.7
+    assert zero[12, 15] < zero[15, 15] - 8 and zero[18, 15] < zero[15, 15] - 8
+    # the best cells overall all put the face through the contact
+    best = cells[np.argsort(ll.reshape(-1))[-5:]]
+    face_x = pose.apply(best, np.array([0.05, 0.0, 0.06]))[:, 0]
+    np.testing.assert_allclose(face_x, 0.05, atol=0.006)
+
+
+def test_contact_normal_term_separates_the_faces(sdf):
+    """Same location explained by the −x face (box shifted by 10 cm) has the wrong normal."""
+    cells = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]])
+    pos, nrm = np.array([[0.05, 0.0, 0.06]]), np.array([[1.0, 0.0, 0.0]])
+    ll = contact_loglik(sdf, cells, pos, nrm, np.array([0.005]), np.array([0.5236]))
+    # both faces pass through the contact, the normal differs by π
+    assert ll[0] - ll[1] == pytest.approx(0.5 * (np.pi / 0.5236) ** 2, rel=0.02)
+
+
+def test_contacts_are_independent(sdf):
+    cells = grid(11, 5)
+    pos = np.array([[0.05, 0.0, 0.06], [0.0, 0.03, 0.06]])
+    nrm = np.array([[1.0, 0, 0], [0, 1.0, 0]])
+    ps, ns = np.array([0.007, 0.01]), np.array([0.52, 1.57])
+    both = contact_loglik(sdf, cells, pos, nrm, ps, ns)
+    one = sum(contact_loglik(sdf, cells, pos[i:i + 1], nrm[i:i + 1], ps[i:i + 1], ns[i:i + 1]) for i in range(2))
+    np.testing.assert_allclose(both, one)
+
+
+def test_swept_path_through_the_box_rules_its_cell_out(sdf):
+    cells = grid()
+    # a vertical line of points at world x = 0.10: inside the box only if it sits ≥ 5 cm to +x
+    z = np.linspace(0.01, 0.11, 30)
+    path = np.column_stack([np.full(30, 0.10), np.zeros(30), z])
+    ll = swept_loglik(sdf, cells, path, 0.005).reshape(31, 31, 25)
+    zero = ll[:, :, 12]
+    # box shifted k cm along +x: the path is at x = 10 − k cm in its frame, depth min(5 − |x|, 3) cm
+    k = np.arange(4, 16)
+    depth = np.clip(np.minimum(0.05 - np.abs(0.10 - 0.01 * k), 0.03), 0, None)
+    np.testing.assert_allclose(zero[15 + k, 15], -0.5 * (depth / 0.005) ** 2, atol=0.05)
+    assert zero[15 + 10, 15] < -15  # the box centred on the path is ruled out
+    assert zero[15, 15] == 0.0 and zero[15 + 4, 15] == 0.0  # the path misses these boxes
+    assert zero[15 + 10, 15 + 4] == 0.0  # 4 cm aside in y: misses the 3 cm half-width
+    assert np.all(ll <= 0.0)
+
+
+def test_penetration_depth_matches_brute_force(sdf):
+    rng = np.random.default_rng(3)
+    cells = np.concatenate([grid(9, 5, 0.02, 0.3), rng.uniform([-0.1, -0.1, -3], [0.1, 0.1, 3], (300, 3))])
+    pts = rng.uniform([-0.15, -0.15, -0.02], [0.15, 0.15, 0.14], (400, 3))
+    d = penetration_depth(sdf, cells, pts)
+    local = pose.apply(pose.inverse(cells)[:, None, :], pts[None])
+    ref = np.maximum(0.0, -query(sdf, local.reshape(-1, 3))[0].reshape(len(cells), -1).min(axis=1))
+    assert (ref > 0).mean() > 0.3
+    np.testing.assert_allclose(d, ref, atol=1e-5)
+
+
+def test_observation_combines_stages_and_sigmas(sdf, hand):
+    cells = grid(11, 5)
+    tip = hand.sensor_names[hand.sensor_index("f1_tip")]
+    pad = "palm_pad"
+    c1 = Contact(tip, np.array([0.05, 0.0, 0.06]), np.array([1.0, 0, 0]), stage=0)
+    c2 = Contact(pad, np.array([0.0, 0.03, 0.06]), np.array([0, 1.0, 0]), stage=1)
+    path = np.column_stack([np.full(10, 0.08), np.zeros(10), np.linspace(0.02, 0.1, 10)])
+    obs = Observation(stop_pose=np.eye(4), contacts=(c1, c2), swept=np.concatenate([path, path + [0, 0.05, 0]]),
+                      swept_stage=np.r_[np.zeros(10, int), np.ones(10, int)])
+    prop = hand.config.proprioception_sigma
+    tip_s, pad_s = hand.config.sensors.tip, hand.config.sensors.pad
+    expect = contact_loglik(sdf, cells, np.array([c1.position, c2.position]), np.array([c1.normal, c2.normal]),
+                            np.hypot([tip_s.position_sigma, pad_s.position_sigma], prop),
+                            np.array([tip_s.normal_sigma, pad_s.normal_sigma]))
+    np.testing.assert_allclose(observation_loglik(sdf, hand, cells, obs, swept=False), expect)
+    with_swept = observation_loglik(sdf, hand, cells, obs, swept=True)
+    per_stage = swept_loglik(sdf, cells, path, prop) + swept_loglik(sdf, cells, path + [0, 0.05, 0], prop)
+    np.testing.assert_allclose(with_swept, expect + per_stage)
+    assert (per_stage < 0).any()
+
+
+def test_unknown_sensor_is_a_clear_error(sdf, hand):
+    obs = Observation(stop_pose=np.eye(4), contacts=(Contact("f9_tip", np.zeros(3), np.array([1.0, 0, 0])),))
+    with pytest.raises(ConfigError, match="f9_tip"):
+        observation_loglik(sdf, hand, grid(3, 1), obs, swept=False)
