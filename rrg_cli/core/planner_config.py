@@ -31,7 +31,7 @@ class ClusteringParams(Strict):
     match_angle: float = Field(gt=0)
     prune_probability: float = Field(ge=0, lt=1)
     prune_levels: list[tuple[float, float, float]] = Field(min_length=1)
-    merge_entropy_fraction: float = Field(gt=0)
+    merge_entropy_fraction: float = Field(ge=0, description="0 disables merging")
     merge_variance_ratio: float = Field(gt=1)
     merge_std_abs: float = Field(ge=0)
 
