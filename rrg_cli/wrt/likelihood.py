@@ -155,7 +155,7 @@ def penetration_depth(sdf: SDF, cells: np.ndarray, points: np.ndarray) -> np.nda
     flat = sdf.values.reshape(-1)
     ilo = np.rint((lo - sdf.origin) / s).astype(np.int64)
     ihi = np.rint((hi - sdf.origin) / s).astype(np.int64)
-    iz = np.rint((pts[:, 2] - sdf.origin[2]) / s).astype(np.int64)
+    iz = np.rint((pts[:, 2] - sdf.origin[2]) / s).astype(np.int32)
     # Trilinear weights put at most Σ_c w_c·|c − nearest| ≤ s·(3 + 3√2 + √3)/8 of distance on
     # the other corners (worst at a cell centre), and the field is 1-Lipschitz: that bounds
     # |trilinear − nearest sample|.
@@ -168,8 +168,9 @@ def penetration_depth(sdf: SDF, cells: np.ndarray, points: np.ndarray) -> np.nda
         members = np.flatnonzero(group == g)
         c, sn = np.cos(theta), np.sin(theta)
         rot = np.array([[c, sn], [-sn, c]])  # R(−θ)
-        A = np.rint(((pts[:, :2] @ rot.T) - sdf.origin[:2]) / s * one).astype(np.int64) + half
-        B = np.rint((cells[members, :2] @ rot.T) / s * one).astype(np.int64)
+        # int32 halves the memory traffic of the pair arrays (coordinates stay below 2^31 / 2^_FIX voxels)
+        A = (np.rint(((pts[:, :2] @ rot.T) - sdf.origin[:2]) / s * one) + half).astype(np.int32)
+        B = np.rint((cells[members, :2] @ rot.T) / s * one).astype(np.int32)
         # bucket the points into rows of ~1/8 of the box's y extent, sorted by x within a row:
         # each (cell, row) is then one contiguous run of x-sorted points (two binary searches)
         ylo, yhi = B[:, 1] + ilo[1] * one, B[:, 1] + (ihi[1] + 1) * one - 1
@@ -177,9 +178,9 @@ def penetration_depth(sdf: SDF, cells: np.ndarray, points: np.ndarray) -> np.nda
         height = max(one, ((ihi[1] - ilo[1] + 1) * one) // 8)
         base = A[:, 1].min()
         row = (A[:, 1] - base) // height
-        x0 = min(A[:, 0].min(), xlo.min())
-        span = max(A[:, 0].max(), xhi.max()) - x0 + 1
-        key = row * span + (A[:, 0] - x0)
+        x0 = int(min(A[:, 0].min(), xlo.min()))
+        span = np.int64(max(A[:, 0].max(), xhi.max())) - x0 + 1
+        key = row.astype(np.int64) * span + (A[:, 0] - x0)
         order = np.argsort(key, kind="stable")
         key = key[order]
         r0 = np.maximum((ylo - base) // height, 0)
@@ -187,13 +188,13 @@ def penetration_depth(sdf: SDF, cells: np.ndarray, points: np.ndarray) -> np.nda
         nrow = int((r1 - r0).max()) + 1
         if nrow <= 0:
             continue
-        rows = r0[:, None] + np.arange(nrow)[None, :]  # (c, nrow), cell-major
+        rows = r0.astype(np.int64)[:, None] + np.arange(nrow)[None, :]  # (c, nrow), cell-major
         valid = rows <= r1[:, None]
         qlo = np.where(valid, rows * span + (xlo - x0)[:, None], 1).reshape(-1)
         qhi = np.where(valid, rows * span + (xhi - x0)[:, None], 0).reshape(-1)  # empty if invalid
         entry, q = _cell_bands(key, qlo, qhi)
         cj = q // nrow
-        pi = order[entry]
+        pi = order[entry].astype(np.int32)
         iy = (A[pi, 1] - B[cj, 1]) >> _FIX
         keep = (iy >= ilo[1]) & (iy <= ihi[1])
         pi, cj, iy = pi[keep], cj[keep], iy[keep]
