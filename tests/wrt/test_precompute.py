@@ -1,0 +1,116 @@
+"""The precompute stage: content-keyed, cached, atomic, and a corrupt file is a warned miss."""
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from rrg_cli.core.object_config import load_object
+from rrg_cli.core.planner_config import load_planner
+from rrg_cli.store.h5 import CacheMissWarning
+from rrg_cli.wrt.precompute import object_model, omega_location, precompute_object
+
+BOX = {
+    "name": "testbox",
+    "mesh": {"recipe": {"kind": "box", "size": [0.06, 0.10, 0.12]}},
+    "mass": 0.3, "friction": 0.5, "resting_pose": [0.0, 0.0, 0.0],
+    "goal": {"x_tol": 0.015, "y_tol": 0.015, "theta_tol": 0.1},
+    "wrts": [
+        {"name": "goal", "kind": "goal", "waypoints": [
+            {"xyz": [0, 0, 0.40], "rpy": [3.1416, 0, 1.5708]}, {"xyz": [0, 0, 0.30], "rpy": [3.1416, 0, 1.5708]},
+            {"xyz": [0, 0, 0.15], "rpy": [3.1416, 0, 1.5708]}]},
+        {"name": "info1", "kind": "info", "waypoints": [
+            {"xyz": [-0.04, 0, 0.40], "rpy": [3.1416, 0, 0]}, {"xyz": [-0.04, 0, 0.30], "rpy": [3.1416, 0, 0]},
+            {"xyz": [-0.04, 0, 0.15], "rpy": [3.1416, 0, 0]}]},
+    ],
+    "uncertainty": {
+        "high": {"sigma": [0.03, 0.03, 0.3], "grid": {"shape": [11, 11, 5], "spacing": [0.01, 0.01, 0.1]}},
+        "low": {"sigma": [0.01, 0.01, 0.05], "grid": {"shape": [11, 11, 5], "spacing": [0.0025, 0.0025, 0.01]}},
+    },
+}
+
+
+@pytest.fixture
+def box_dir(tmp_path, monkeypatch):
+    monkeypatch.setenv("RRG_CACHE", str(tmp_path / "cache"))
+    folder = tmp_path / "testbox"
+    folder.mkdir()
+    (folder / "object.yaml").write_text(yaml.safe_dump(BOX))
+    return folder
+
+
+def edit(folder: Path, change) -> None:
+    data = yaml.safe_load((folder / "object.yaml").read_text())
+    change(data)
+    (folder / "object.yaml").write_text(yaml.safe_dump(data))
+
+
+def test_second_run_does_no_work_and_editing_one_wrt_recomputes_only_it(box_dir):
+    first = precompute_object(load_object(box_dir))
+    assert [r.cached for r in first] == [False, False]
+    assert all(r.cells == 605 and r.clusters_final >= 1 for r in first)
+    again = precompute_object(load_object(box_dir))
+    assert [r.cached for r in again] == [True, True]
+    assert [r.path for r in again] == [r.path for r in first]
+
+    edit(box_dir, lambda d: d["wrts"][1]["waypoints"][2]["xyz"].__setitem__(2, 0.14))
+    third = precompute_object(load_object(box_dir))
+    assert [r.cached for r in third] == [True, False]
+    assert third[0].path == first[0].path and third[1].path != first[1].path
+
+
+def test_a_corrupt_artifact_is_a_warned_miss_and_is_rebuilt(box_dir):
+    first = precompute_object(load_object(box_dir), wrt_names=["goal"])
+    path = Path(first[0].path)
+    path.write_bytes(b"not an hdf5 file at all")
+    with pytest.warns(CacheMissWarning, match="recomputing"):
+        again = precompute_object(load_object(box_dir), wrt_names=["goal"])
+    assert not again[0].cached
+    assert precompute_object(load_object(box_dir), wrt_names=["goal"])[0].cached
+
+
+def test_changing_one_input_changes_exactly_the_keys_that_depend_on_it(box_dir):
+    clustering = load_planner().clustering
+
+    def keys(level="high", params=clustering):
+        cfg = load_object(box_dir)
+        model = object_model(cfg)
+        return {w.name: omega_location(model, w, level, params)[1] for w in cfg.wrts}
+
+    base = keys()
+    edit(box_dir, lambda d: d["wrts"][0].__setitem__("spread", 0.2))
+    k = keys()
+    assert k["goal"] != base["goal"] and k["info1"] == base["info1"]
+    edit(box_dir, lambda d: d["wrts"][0].__setitem__("spread", 0.0))
+    assert keys() == base
+    edit(box_dir, lambda d: d["mesh"]["recipe"].__setitem__("size", [0.06, 0.10, 0.13]))
+    k = keys()
+    assert all(k[n] != base[n] for n in base)
+    edit(box_dir, lambda d: d["mesh"]["recipe"].__setitem__("size", [0.06, 0.10, 0.12]))
+    assert keys() == base
+    assert all(a != b for a, b in zip(keys("low").values(), base.values()))
+    changed = clustering.model_copy(update={"match_distance": 0.015})
+    assert all(a != b for a, b in zip(keys(params=changed).values(), base.values()))
+    # the object's description and mass are not read by precompute
+    edit(box_dir, lambda d: d.update(description="renamed", mass=0.4))
+    assert keys() == base
+
+
+def test_a_scanned_mesh_precomputes(scanned_object_dir, tmp_path, monkeypatch):
+    monkeypatch.setenv("RRG_CACHE", str(tmp_path / "cache"))
+    records = precompute_object(load_object(scanned_object_dir))
+    assert len(records) == 2
+    assert all(r.cells == 24025 and r.clusters_final >= 1 for r in records)
+
+
+def test_cli_json_output_has_the_issue_keys(box_dir, capsys):
+    from rrg_cli.cli.app import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["precompute", "--object", str(box_dir), "--json"])
+    assert exc.value.code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) == {"object", "uncertainty", "artifacts"}
+    assert set(out["artifacts"][0]) == {"wrt", "kind", "path", "cached", "cells", "clusters_initial",
+                                        "clusters_pruned", "clusters_final", "seconds"}
