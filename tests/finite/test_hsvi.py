@@ -1,0 +1,50 @@
+"""HSVI bounds bracket the exact value; Tiger's known value and first action."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rrg_cli.finite.hsvi import blind_lower, fib_upper, qmdp_upper, solve_hsvi, transition_observation
+from rrg_cli.finite.pomdp_format import read_pomdp
+
+from exact2 import exact_value_at, exact_values
+
+DATA = Path(__file__).parent / "data"
+# the exact-VI error bound at tol 1e-10 is far below this slack
+SLACK = 1e-6
+
+
+@pytest.mark.parametrize("name", ["tiger.pomdp", "chain2.pomdp"])
+def test_bounds_bracket_the_exact_value(name):
+    m = read_pomdp(DATA / name)
+    exact = exact_value_at(exact_values(m.T, m.O, m.R, m.discount), m.start)
+    res = solve_hsvi(m, epsilon=1e-3, timeout=20)
+    assert res.converged
+    assert res.lower - SLACK <= exact <= res.upper + SLACK
+    assert res.upper - res.lower <= 1e-3
+    # the policy's own vectors are achievable values: never above the exact optimum
+    assert res.policy.value(m.start) <= exact + SLACK
+
+
+def test_tiger_value_and_first_action():
+    m = read_pomdp(DATA / "tiger.pomdp")
+    res = solve_hsvi(m, epsilon=0.01, timeout=5)
+    assert abs(res.lower - 19.37) < 0.01 and abs(res.upper - 19.37) < 0.02
+    action, info = res.policy.decide(m.start)
+    assert m.actions[action] == "listen" and info["action_name"] == "listen"
+    # sure of the tiger's side, open the other door
+    assert m.actions[res.policy.decide(np.array([1.0, 0.0]))[0]] == "open-right"
+
+
+def test_initial_bounds_are_bounds():
+    m = read_pomdp(DATA / "tiger.pomdp")
+    G = exact_values(m.T, m.O, m.R, m.discount)
+    beliefs = np.stack([np.linspace(0, 1, 21)[::-1], np.linspace(0, 1, 21)], 1)
+    exact = (beliefs @ G.T).max(1)
+    low = (beliefs @ blind_lower(m.T, m.R, m.discount).T).max(1)
+    qm = qmdp_upper(m.T, m.R, m.discount)
+    fib = fib_upper(transition_observation(m), m.R, m.discount, qm, deadline=float("inf"))
+    assert np.all(low <= exact + SLACK)
+    assert np.all((beliefs @ fib.T).max(1) >= exact - SLACK)
+    assert np.all(fib <= qm + 1e-9)
