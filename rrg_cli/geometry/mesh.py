@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -53,14 +54,18 @@ def mesh_file_path(cfg: ObjectConfig) -> Path:
 
 def _file_sha256(path: Path) -> str:
     st = path.stat()
-    memo = (str(path.resolve()), st.st_mtime_ns, st.st_size)
-    if memo not in _FILE_HASHES:
-        h = hashlib.sha256()
-        with open(path, "rb") as f:
-            for chunk in iter(lambda: f.read(1 << 20), b""):
-                h.update(chunk)
+    memo = (str(path.resolve()), st.st_ino, st.st_mtime_ns, st.st_size)
+    if memo in _FILE_HASHES:
+        return _FILE_HASHES[memo]
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    # A file modified within the timestamp granularity could change again under the same
+    # (mtime, size): remember only settled files, as git does with its index ("racy git").
+    if time.time() - st.st_mtime > 2.0:
         _FILE_HASHES[memo] = h.hexdigest()
-    return _FILE_HASHES[memo]
+    return h.hexdigest()
 
 
 def _recipe_error(cfg: ObjectConfig, exc: recipes.RecipeError) -> MeshError:

@@ -160,8 +160,8 @@ def teacup(
     ``handle_height``: an offset > 0 makes the usual ear shape with a wider opening.
     """
     _vessel_checks(top_radius, bottom_radius, height, wall, bottom)
-    if handle_offset >= handle_radius:
-        raise RecipeError("handle_offset", f"{handle_offset} m is not less than handle_radius {handle_radius} m", "keep the ring touching the wall")
+    if abs(handle_offset) >= handle_radius:
+        raise RecipeError("handle_offset", f"{handle_offset} m is not within ±handle_radius ({handle_radius} m)", "keep the ring crossing the wall")
     if handle_height - handle_radius - handle_thickness / 2 < 0 or handle_height + handle_radius + handle_thickness / 2 > height:
         raise RecipeError(
             "handle_height", f"the handle ring (radius {handle_radius} m) at {handle_height} m does not fit on the {height} m cup",
