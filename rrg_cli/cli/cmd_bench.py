@@ -33,5 +33,17 @@ def bench_precompute_cmd(
     emit_json(result) if json_out else _show("rrg bench precompute", result)
 
 
+@bench_app.command("plan")
+def bench_plan_cmd(
+    object_name: str = typer.Option("powerdrill", "--object"),
+    json_out: bool = typer.Option(False, "--json"),
+) -> None:
+    """First-action planning time at H = 1, 2, 3 and one full belief update (high uncertainty)."""
+    from ..experiments.bench import bench_plan
+
+    result = bench_plan(object_name, "high")
+    emit_json(result) if json_out else _show("rrg bench plan", result)
+
+
 def register(app: typer.Typer) -> None:
     app.add_typer(bench_app, name="bench")

@@ -65,3 +65,41 @@ def bench_precompute(object_name: str = "powerdrill", wrt_name: str | None = Non
         "unpruned_arm_rays": full_rays,
         "unpruned_arm_raycast_seconds": full_seconds,
     }
+
+
+def bench_plan(object_name: str = "powerdrill", level: str = "high", true_offset=(0.02, -0.01, 0.1)) -> dict:
+    """First-action search time at H = 1, 2, 3 from the initial belief (cold caches each time),
+    and one full belief update — swept path, contacts, transition — with a simulated observation."""
+    from ..backends.geometric import GeometricBackend
+    from ..wrt.belief import BeliefGrid
+    from ..wrt.likelihood import observation_loglik
+    from ..wrt.planner import FeasibilityCache, default_robot, planning_model
+    from ..wrt.search import ForwardSearch
+    from ..wrt.update import update
+
+    cfg = load_object(object_name)
+    model = planning_model(cfg, level)
+    belief = BeliefGrid.from_preset(cfg, level)
+    out: dict = {"object": cfg.name, "cells": belief.cells, "wrts": len(cfg.wrts)}
+    for h in (1, 2, 3):
+        model._loglik_cache.clear()
+        model.feasible = FeasibilityCache(default_robot())
+        action, info = ForwardSearch(model, horizon=h).decide(belief)
+        out[f"plan_h{h}_seconds"] = info["seconds"]
+        out[f"plan_h{h}_action"] = action
+        out[f"plan_h{h}_nodes"] = info["nodes"]
+    e = belief.mls(model.params.belief)
+    wrt = next(w for w in cfg.wrts if model.feasible(w, e))
+    backend = GeometricBackend(cfg, seed=0)
+    backend.reset(np.asarray(cfg.resting_pose) + np.asarray(true_offset))
+    obs = backend.execute(wrt, e)
+    t0 = time.perf_counter()
+    ll = observation_loglik(model.sdf, model.hand, belief.poses().reshape(-1, 3), obs, swept=True)
+    cpos = np.array([c.position for c in obs.contacts]).reshape(-1, 3)
+    cnrm = np.array([c.normal for c in obs.contacts]).reshape(-1, 3)
+    update(belief, ll.reshape(belief.shape), cpos, cnrm, model.com, model.params.transition)
+    out["belief_update_seconds"] = time.perf_counter() - t0
+    out["belief_update_wrt"] = wrt.name
+    out["belief_update_contacts"] = len(obs.contacts)
+    out["belief_update_swept_points"] = int(len(obs.swept))
+    return out

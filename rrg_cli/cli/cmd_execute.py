@@ -1,0 +1,139 @@
+"""``rrg execute`` and ``rrg grasp``: the on-line loop against a backend (§3.9, §3.11, ch. 4)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ..core.errors import ConfigError
+from .output import console, emit_json
+
+STEP_KEYS = ("wrt", "contacts", "entropy", "p_goal", "plan_seconds", "execute_seconds", "update_seconds")
+
+
+def _parse_pose(text: str | None):
+    if text is None:
+        return None
+    from ..core.pose import Pose2
+
+    try:
+        return Pose2.parse(text).array()
+    except ValueError:
+        raise ConfigError(f"--true-pose '{text}' is not 'x,y,theta' (metres, metres, radians); e.g. 0.02,-0.01,0.1.") from None
+
+
+def run(object_name: str, strategy: str, horizon: Optional[int], backend_name: str, uncertainty: str,
+        seed: int, true_pose: Optional[str], gui: bool, record: Optional[Path], json_out: bool,
+        out: Optional[Path], pictures: bool = True) -> dict:
+    from ..backends import make_backend
+    from ..core.object_config import load_object
+    from ..report.pictures import belief_pictures
+    from ..wrt.loop import run_trial, sample_true_pose
+    from ..wrt.planner import STRATEGIES, planning_model
+
+    if strategy not in STRATEGIES:
+        raise ConfigError(f"--strategy '{strategy}' is unknown; use one of: {', '.join(STRATEGIES)}.")
+    if uncertainty not in ("high", "low"):
+        raise ConfigError(f"--uncertainty '{uncertainty}' is not a preset; use 'high' or 'low'.")
+    cfg = load_object(object_name)
+    pose = _parse_pose(true_pose)
+    if pose is None:
+        pose = sample_true_pose(cfg, uncertainty, seed)
+    model = planning_model(cfg, uncertainty)
+    backend = make_backend(backend_name, cfg, seed=seed, gui=gui, record=record)
+    if not json_out:
+        console.print(f"[bold]{cfg.name}[/]: {strategy} on {backend_name}, {uncertainty} uncertainty, seed {seed}, "
+                      f"true pose ({pose[0]:+.3f}, {pose[1]:+.3f}, {pose[2]:+.3f})")
+        console.print(f"{'step':>4} {'WRT':<16} {'contacts':>8} {'entropy':>8} {'P(G)':>6} {'plan s':>7} {'exec s':>7} {'update s':>8}")
+
+    def on_step(s):
+        if not json_out:
+            console.print(f"{s.index:>4} {s.wrt:<16} {s.contacts:>8} {s.entropy:>8.2f} {s.p_goal:>6.2f} "
+                          f"{s.plan_seconds:>7.2f} {s.execute_seconds:>7.2f} {s.update_seconds:>8.3f}")
+
+    try:
+        result = run_trial(cfg, model, strategy, backend, pose, seed, uncertainty, horizon, None, on_step,
+                           keep_beliefs=pictures)
+    finally:
+        close = getattr(backend, "close", None)
+        if close:
+            close()
+    out_dir = Path(out) if out else Path("runs") / f"{cfg.name}-{strategy}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    summary = result.summary()
+    with open(out_dir / "run.jsonl", "w") as fh:
+        for s in summary["steps"]:
+            fh.write(json.dumps({"type": "step", **s}) + "\n")
+        fh.write(json.dumps({"type": "outcome", **{k: v for k, v in summary.items() if k != "steps"}}) + "\n")
+    images = [str(p) for p in belief_pictures(result, cfg.goal, out_dir)] if pictures else []
+    payload = {
+        "object": cfg.name,
+        "strategy": strategy,
+        "seed": seed,
+        "true_pose": [float(v) for v in pose],
+        "success": result.success,
+        "declared_success": result.declared_success,
+        "outcome": result.outcome,
+        "actions": result.actions,
+        "steps": [{k: s[k] for k in STEP_KEYS} for s in summary["steps"]],
+        "seconds": result.seconds,
+        "record": str(out_dir / "run.jsonl"),
+        "pictures": images,
+    }
+    if json_out:
+        emit_json(payload)
+    else:
+        colour = "green" if result.success else "red"
+        console.print(f"[{colour}]{result.outcome}[/] after {result.actions} action(s), declared success: "
+                      f"{result.declared_success}, {result.seconds:.1f} s; record {out_dir / 'run.jsonl'}")
+    return payload
+
+
+def execute(
+    object_name: str = typer.Option(..., "--object", help="Object name or path."),
+    strategy: str = typer.Option("rrg-info", "--strategy", help="open-loop, rrg-goal or rrg-info."),
+    horizon: Optional[int] = typer.Option(None, "--horizon", min=1, max=4),
+    backend: str = typer.Option("pybullet", "--backend", help="pybullet, geometric or robot."),
+    uncertainty: str = typer.Option("high", "--uncertainty"),
+    seed: int = typer.Option(0, "--seed", help="Seeds the true pose (unless given) and all sensor noise."),
+    true_pose: Optional[str] = typer.Option(None, "--true-pose", help="x,y,theta of the object (default: drawn from the uncertainty)."),
+    gui: bool = typer.Option(False, "--gui", help="Show the PyBullet window."),
+    record: Optional[Path] = typer.Option(None, "--record", help="Write a GIF of the PyBullet run."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder for the run record and pictures."),
+    json_out: bool = typer.Option(False, "--json"),
+) -> None:
+    """Run the on-line loop once: belief → plan → execute → observe → update, then lift."""
+    run(object_name, strategy, horizon, backend, uncertainty, seed, true_pose, gui, record, json_out, out)
+
+
+def grasp(
+    object_name: str = typer.Option(..., "--object", help="Object name or path."),
+    strategy: str = typer.Option("rrg-info", "--strategy"),
+    horizon: Optional[int] = typer.Option(2, "--horizon", min=1, max=4),
+    backend: str = typer.Option("pybullet", "--backend"),
+    uncertainty: str = typer.Option("high", "--uncertainty"),
+    seed: int = typer.Option(0, "--seed"),
+    true_pose: Optional[str] = typer.Option(None, "--true-pose"),
+    gui: bool = typer.Option(False, "--gui"),
+    record: Optional[Path] = typer.Option(None, "--record"),
+    out: Optional[Path] = typer.Option(None, "--out"),
+    json_out: bool = typer.Option(False, "--json"),
+) -> None:
+    """Precompute whatever is stale, then grasp (rrg-info, H = 2, PyBullet, high uncertainty, seed 0)."""
+    from ..core.object_config import load_object
+    from ..wrt.precompute import precompute_object
+
+    records = precompute_object(load_object(object_name), uncertainty)
+    if not json_out:
+        fresh = [r.wrt for r in records if not r.cached]
+        console.print(f"precompute: {'recomputed ' + ', '.join(fresh) if fresh else 'all artifacts up to date'}")
+    run(object_name, strategy, horizon, backend, uncertainty, seed, true_pose, gui, record, json_out, out)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("execute")(execute)
+    app.command("grasp")(grasp)
