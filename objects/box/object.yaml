@@ -5,7 +5,7 @@ mesh:
   recipe: {kind: box, size: [0.05, 0.08, 0.21]}
 mass: 0.3
 friction: 0.5
-resting_pose: [0, 0, 0]
+resting_pose: [0.1, 0, 0]
 goal:                          # Fig. 4-5
   x_tol: 0.015
   y_tol: 0.015
@@ -19,8 +19,8 @@ wrts:
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.35, 0, 0.38], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.3, 0, 0.1], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.053, 0, 0.33], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.053, 0, 0.1], rpy: [0.0, 1.5708, 0.0]}
       - {xyz: [-0.033, 0, 0.1], rpy: [0.0, 1.5708, 0.0]}
     spread: 0.0
     close: true

@@ -5,7 +5,7 @@ mesh:
   recipe: {kind: cylinder, radius: 0.033, height: 0.122}
 mass: 0.39
 friction: 0.5
-resting_pose: [0, 0, 0]
+resting_pose: [0.1, 0, 0]
 goal:                          # Fig. 4-5
   x_tol: 0.03
   y_tol: 0.03
@@ -13,12 +13,13 @@ goal:                          # Fig. 4-5
   contacts: []
 wrts:
   # Enveloping grasp from behind: palm +z along +x (rpy 0, π/2, 0: thumb +y), can axis 4.5 cm
-  # in front of the palm; starts high above the can, drops behind it, drives in, closes.
+  # in front of the palm; starts 12 cm above the can, comes down behind it with the fingers
+  # opened round it, moves 2 cm in, closes.
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.35, 0, 0.33], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.3, 0, 0.07], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.065, 0, 0.245], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.065, 0, 0.07], rpy: [0.0, 1.5708, 0.0]}
       - {xyz: [-0.045, 0, 0.07], rpy: [0.0, 1.5708, 0.0]}
     spread: 0.0
     close: true

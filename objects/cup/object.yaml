@@ -5,7 +5,7 @@ mesh:
   recipe: {kind: cup, top_radius: 0.036, bottom_radius: 0.028, height: 0.095, wall: 0.003, bottom: 0.004}
 mass: 0.1
 friction: 0.5
-resting_pose: [0, 0, 0]
+resting_pose: [0.1, 0, 0]
 goal:                          # Fig. 4-5
   x_tol: 0.01
   y_tol: 0.01
@@ -16,8 +16,8 @@ wrts:
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.35, 0, 0.3], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.3, 0, 0.055], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.065, 0, 0.215], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.065, 0, 0.055], rpy: [0.0, 1.5708, 0.0]}
       - {xyz: [-0.045, 0, 0.055], rpy: [0.0, 1.5708, 0.0]}
     spread: 0.0
     close: true

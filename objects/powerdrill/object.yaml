@@ -19,7 +19,7 @@ mesh:
 mass: 1.5
 friction: 0.6
 com: [0.04, 0.0, 0.11]
-resting_pose: [-0.05, 0.0, 0.0]
+resting_pose: [0.1, 0.0, 0.0]
 goal:                          # Fig. 4-5: 1 cm, 1 cm, 0.1 rad, contacts required
   x_tol: 0.01
   y_tol: 0.01
@@ -30,17 +30,18 @@ goal:                          # Fig. 4-5: 1 cm, 1 cm, 0.1 rad, contacts require
     - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0.0, -0.02, 0.16], radius: 0.04}
 wrts:
   # Power grasp from behind: palm +z along +x (rpy 0, π/2, 0: thumb +y), handle 3 cm in front
-  # of the palm face. Starts high above the drill (outside the 95 % region, App. B.1.1),
-  # drops behind it, then drives in and closes.
+  # of the palm face. Starts 12 cm above the drill (outside the 95 % region, App. B.1.1; the
+  # WAM cannot face its palm along +x much further back), drops just behind the motor's rear
+  # face with the fingers opened round the motor body, then moves 2 cm in and closes.
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.35, 0.0, 0.42], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.25, 0.0, 0.135], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.05, 0.0, 0.375], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.05, 0.0, 0.135], rpy: [0.0, 1.5708, 0.0]}
       - {xyz: [-0.03, 0.0, 0.135], rpy: [0.0, 1.5708, 0.0]}
     spread: 0.0
     close: true
-    open_angle: -0.2           # fingers opened out so the 4 cm handle enters between the tips
+    open_angle: -0.3           # fingers opened out so the 4 cm handle enters between the tips
   # Top-down onto the chuck end (yaw π/2: F3 in front of the chuck face, F1/F2 behind it,
   # spread apart) so fingers land on the chuck's round side and its flat front face:
   # informative in x, y and θ, but small enough to miss under high uncertainty.

@@ -5,7 +5,7 @@ mesh:
   recipe: {kind: box, size: [0.055, 0.07, 0.125]}
 mass: 0.1
 friction: 0.5
-resting_pose: [0, 0, 0]
+resting_pose: [0.1, 0, 0]
 goal:                          # Fig. 4-5
   x_tol: 0.015
   y_tol: 0.025
@@ -20,8 +20,8 @@ wrts:
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.35, 0, 0.3], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.3, 0, 0.065], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.056, 0, 0.245], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.056, 0, 0.065], rpy: [0.0, 1.5708, 0.0]}
       - {xyz: [-0.036, 0, 0.065], rpy: [0.0, 1.5708, 0.0]}
     spread: 0.0
     close: true

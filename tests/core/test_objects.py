@@ -276,7 +276,7 @@ def _edited(tmp_path, old, new):
         ("    close: true", "    clos: true", "wrts.0.clos"),
         ("    spread: 0.0", "    spread: wide", "wrts.0.spread"),
         ("  x_tol: 0.03", "  x_tol: -0.03", "goal.x_tol"),
-        ("resting_pose: [0, 0, 0]", "resting_pose: [0, 0]", "resting_pose"),
+        ("resting_pose: [0.1, 0, 0]", "resting_pose: [0.1, 0]", "resting_pose"),
         ("shape: [31, 31, 25], spacing: [0.01", "shape: [31, 30, 25], spacing: [0.01", "uncertainty.high.grid.shape"),
     ],
 )
