@@ -14,8 +14,9 @@ import numpy as np
 
 from ..core import pose
 from ..core.object_config import GridSpec, WRTConfig
-from ..geometry.hand import SENSOR_KIND_PAD, HandModel, link_frames
-from ..geometry.sweep import ObjectScene, SweepResult, simulate, waypoint_matrices
+from ..geometry.hand import HandModel
+from ..geometry.sensors import reported_contacts
+from ..geometry.sweep import ObjectScene, simulate, waypoint_matrices
 
 
 def grid_offsets(grid: GridSpec) -> np.ndarray:
@@ -67,39 +68,6 @@ class OmegaTable:
         """Contacts in each cell's own object frame ("where on the object"). -> (m, S, 3) ×2."""
         inv = pose.inverse(self.cells)[:, None, :]
         return pose.apply(inv, self.contact_pos), pose.rotate(inv, self.contact_nrm)
-
-
-def reported_contacts(hand: HandModel, spread: float, open_angle: float, sweep: SweepResult):
-    """What the sensors report for every cell and stage. -> (sensor (m, S), pos (m, S, 3), nrm (m, S, 3)).
-
-    Fingertips report the contact itself; pads report the pad centre and, as the object's
-    normal, the reverse of the pad's outward normal.
-    """
-    cp = sweep.contact_point.astype(int)
-    sensor = np.where(cp >= 0, hand.point_sensor[np.maximum(cp, 0)], -1)
-    pos = sweep.contact_pos.astype(np.float64).copy()
-    nrm = sweep.contact_nrm.astype(np.float64).copy()
-    is_pad = (sensor >= 0) & (hand.sensor_kind[np.maximum(sensor, 0)] == SENSOR_KIND_PAD)
-    L = hand.config.links
-    for s in np.unique(sensor[is_pad]):
-        rows, stages = np.nonzero(is_pad & (sensor == s))
-        k = int(hand.sensor_finger[s])
-        P = sweep.stop_pose[rows].astype(np.float64)
-        if k < 0:  # the palm pad: its centre is the palm origin, facing +z
-            centre = np.zeros((len(rows), 3))
-            outward = np.tile([0.0, 0.0, 1.0], (len(rows), 1))
-        else:
-            # the finger angle at the moment of contact: the arm's stage uses the open angle
-            q = np.where(stages == 0, open_angle, sweep.finger_angle[rows, k])
-            fr = link_frames(hand, k, spread, q)
-            link = "proximal" if hand.sensor_link[s] == 1 else "distal"
-            o, a, n = fr[link]
-            length = L.proximal_length if link == "proximal" else L.distal_length
-            centre = o + (0.55 if link == "proximal" else 0.35) * length * a + 0.5 * L.thickness * n
-            outward = n
-        pos[rows, stages] = np.einsum("mij,mj->mi", P[:, :3, :3], centre) + P[:, :3, 3]
-        nrm[rows, stages] = -np.einsum("mij,mj->mi", P[:, :3, :3], outward)
-    return sensor, pos, nrm
 
 
 def compute_omega(scene: ObjectScene, hand: HandModel, wrt: WRTConfig, e0, grid: GridSpec) -> OmegaTable:
