@@ -50,6 +50,12 @@ def _debug_requested(argv: list[str]) -> bool:
     return _state["debug"] or "--debug" in argv or os.environ.get("RRG_DEBUG") == "1"
 
 
+def _error(message: str) -> None:
+    # plain text, one line: no markup parsing of user text, no wrapping
+    sys.stderr.write(f"error: {' '.join(message.split())}\n")
+    sys.stderr.flush()
+
+
 def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = _debug_requested(argv)
@@ -59,7 +65,7 @@ def main(argv: list[str] | None = None) -> None:
         argv.insert(0, "--debug")
 
     def _warn(message, category, filename, lineno, file=None, line=None):
-        console.print(f"[yellow]warning:[/] {message}")
+        sys.stderr.write(f"warning: {message}\n")
 
     warnings.showwarning = _warn
     try:
@@ -67,7 +73,7 @@ def main(argv: list[str] | None = None) -> None:
     except RrgError as exc:
         if debug:
             console.print_exception()
-        console.print(f"[red]error:[/] {exc}")
+        _error(str(exc))
         sys.exit(exc.exit_code)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
@@ -87,6 +93,6 @@ def main(argv: list[str] | None = None) -> None:
             sys.exit(exc.exit_code)
         if debug:
             console.print_exception()
-        console.print(f"[red]internal error:[/] {type(exc).__name__}: {exc} (rerun with --debug for a traceback)")
+        _error(f"internal error: {type(exc).__name__}: {exc} (rerun with --debug for a traceback)")
         sys.exit(1)
     sys.exit(0)
