@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.object_config import WRTConfig
 from ..core.pose import matrix_rpy, rpy_matrix, se3
 from ..core.robot_config import Box, Capsule
 from ..geometry.hand import HandModel
@@ -32,6 +33,16 @@ ARM_LINKS = tuple(f"wam_link{i}" for i in range(1, 8))
 ARM_JOINTS = tuple(f"wam_j{i}" for i in range(1, 8))
 FLANGE_LINK = "wam_flange"
 PALM_LINK = "bh_palm"
+
+
+def proximal_lower_limit() -> float:
+    """Lower limit of the proximal finger joints: the most negative ``open_angle`` a WRT may use.
+
+    Objects open the fingers past parallel (negative angles) so a handle fits between the tips;
+    the bound is read from :class:`WRTConfig` so the URDF and the YAML schema cannot disagree.
+    """
+    bounds = [m.ge for m in WRTConfig.model_fields["open_angle"].metadata if getattr(m, "ge", None) is not None]
+    return min(0.0, float(min(bounds))) if bounds else 0.0
 
 
 def finger_link_names(finger: str) -> tuple[str, str, str]:
@@ -154,6 +165,8 @@ def _hand(robot_el: ET.Element, robot: Robot, hand: HandModel) -> None:
     z = np.array([0.0, 0.0, 1.0])
     master = next((f.name for f in cfg.fingers if f.spread_sign != 0.0), None)
     m_prox, m_dist = 0.1, 0.06  # kg, BH8-280 finger links
+    lower = proximal_lower_limit()
+    distal_lower = min(0.0, L.distal_offset + L.coupling * lower)  # the coupled distal angle at ``lower``
     for f in cfg.fingers:
         knuckle, proximal, distal = finger_link_names(f.name)
         j_spread, j_prox, j_dist = finger_joint_names(f.name)
@@ -175,10 +188,10 @@ def _hand(robot_el: ET.Element, robot: Robot, hand: HandModel) -> None:
             box = (L.width, L.thickness, length)
             _shape(link, T, "box", {"size": _fmt(box)}, "0.5 0.5 0.5 1")
             _inertial(link, mass, T, _box_inertia(mass, box))
-        _joint(robot_el, j_prox, "revolute", knuckle, proximal, np.eye(4), (-1.0, 0.0, 0.0), (0.0, L.max_angle, 2.0, 1.0))
+        _joint(robot_el, j_prox, "revolute", knuckle, proximal, np.eye(4), (-1.0, 0.0, 0.0), (lower, L.max_angle, 2.0, 1.0))
         _joint(
             robot_el, j_dist, "revolute", proximal, distal, se3(np.eye(3), (0.0, 0.0, L.proximal_length)),
-            (-1.0, 0.0, 0.0), (0.0, L.distal_offset + L.max_angle, 1.0, 1.0), (j_prox, L.coupling, L.distal_offset),
+            (-1.0, 0.0, 0.0), (distal_lower, L.distal_offset + L.max_angle, 1.0, 1.0), (j_prox, L.coupling, L.distal_offset),
         )
 
 

@@ -65,6 +65,18 @@ def test_pybullet_palm_fk_matches_ours(robot, sim, rng):
             np.testing.assert_allclose(T[:3, 2], f[i, :3, 2], atol=1e-6)
 
 
+def test_proximal_joints_open_as_far_as_the_wrts_may(robot):
+    """Objects use negative open_angle down to WRTConfig's bound (-1 rad): the URDF must allow it."""
+    root = ET.fromstring(U.urdf_text(robot))
+    limits = {j.get("name"): j.find("limit") for j in root.iter("joint")}
+    L = robot.hand.config.links
+    for f in robot.hand.config.fingers:
+        _, j_prox, j_dist = U.finger_joint_names(f.name)
+        assert float(limits[j_prox].get("lower")) == pytest.approx(-1.0)
+        assert float(limits[j_prox].get("upper")) == pytest.approx(L.max_angle)
+        # the coupled distal joint stays inside its own limits at the proximal lower limit
+        assert float(limits[j_dist].get("lower")) <= L.distal_offset - L.coupling + 1e-9
+
 def test_pybullet_finger_links_match_the_hand_point_model(robot, sim):
     cid, body, joints, links = sim
     hand = robot.hand
