@@ -14,6 +14,7 @@ SCHEMA_VERSIONS = {
     "mesh": 1,
     "finite": 1,
     "policy": 1,
+    "collision": 1,
 }
 
 

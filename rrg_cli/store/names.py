@@ -28,3 +28,8 @@ CLUSTERS_PRUNED = "clusters_pruned"
 CLUSTERS_FINAL = "clusters_final"
 
 # --- finite: chapter-2 models and policies (stages "finite", "policy") ---------------------
+
+# --- backends: convex decomposition of an object for physics (stage "collision") ----------
+COLLISION_GROUP = "collision"  # group holding the convex pieces of one mesh
+COLLISION_VERTICES = "vertices"  # dataset (n, 3) float64: every hull's vertices, object frame, m
+COLLISION_OFFSETS = "offsets"  # dataset (h + 1,) int64: hull i is vertices[offsets[i]:offsets[i+1]]

@@ -6,14 +6,16 @@ top-down grasp straddles a thin plate: F3 on one face, F1 and F2 on the other.
 
 import numpy as np
 
+from rrg_cli.core.hand_config import load_hand
 from rrg_cli.core.object_config import ObjectConfig
+from rrg_cli.geometry.hand import hand_model
 
+HERE = (0.15, 0.0, 0.0)  # where the test objects stand: every test WRT is feasible there
 DOWN = [float(np.pi), 0.0, 0.0]  # palm +z pointing at the table, thumb F3 towards world -y
-# palm +z along world +x, thumb F3 up, pitched 0.2 rad so F3's tip leads
-PUSH = [float(np.pi / 2 + 0.2), 0.0, float(np.pi / 2)]
-# palm +z along world +y (fingers reach across the path), thumb F3 up: moving along +x, the
-# link sides lead
-SIDE = [float(-np.pi / 2), 0.0, 0.0]
+# palm +z along world +x, thumb F3 towards +y, turned 0.2 rad so that F3's tip leads
+PUSH = [0.0, float(np.pi / 2), -0.2]
+# palm +z along world +x, thumb F3 towards +y: moving along +y, F3's outer face leads
+SIDE = [0.0, float(np.pi / 2), 0.0]
 
 
 def box_config(**over) -> ObjectConfig:
@@ -29,11 +31,6 @@ def box_config(**over) -> ObjectConfig:
         wrts=[
             {"name": "grasp", "kind": "goal", "spread": 0.0, "close": True,
              "waypoints": [{"xyz": [0.0, 0.0, 0.40], "rpy": DOWN}, {"xyz": [0.0, 0.0, 0.14], "rpy": DOWN}]},
-            {"name": "touchdown", "kind": "info", "close": False,
-             "waypoints": [{"xyz": [0.0, 0.0, 0.40], "rpy": DOWN}, {"xyz": [0.0, 0.0, 0.10], "rpy": DOWN}]},
-            {"name": "sideswipe", "kind": "sweep", "close": False,
-             "waypoints": [{"xyz": [0.0, -0.25, 0.12], "rpy": [float(np.pi / 2), 0.0, 0.0]},
-                           {"xyz": [0.0, 0.15, 0.12], "rpy": [float(np.pi / 2), 0.0, 0.0]}]},
         ],
         uncertainty={
             "high": {"sigma": [0.02, 0.02, 0.1], "grid": {"shape": [7, 7, 5], "spacing": [0.01, 0.01, 0.05]}},
@@ -45,17 +42,28 @@ def box_config(**over) -> ObjectConfig:
 
 
 def block_config() -> ObjectConfig:
-    """A wide block and a horizontal poke along +x at its -x face, thumb F3 up and tilted
-    forward so that F3's fingertip touches first."""
+    """A wide block and a horizontal poke along +x at its -x face; F3's fingertip touches first."""
     poke = {"name": "poke", "kind": "info", "close": False,
-            "waypoints": [{"xyz": [-0.30, 0.0, 0.07], "rpy": PUSH}, {"xyz": [-0.08, 0.0, 0.07], "rpy": PUSH}]}
+            "waypoints": [{"xyz": [-0.20, 0.0, 0.11], "rpy": PUSH}, {"xyz": [-0.08, 0.0, 0.11], "rpy": PUSH}]}
     return box_config(name="testblock", mesh={"recipe": {"kind": "box", "size": [0.06, 0.10, 0.12]}},
                       mass=0.5, wrts=[box_config().goal_wrt.model_dump(), poke])
 
 
 def tower_config() -> ObjectConfig:
-    """A tall light box and a side sweep that hits it with the sides of the fingers (unsensed)."""
+    """A tall light box and a sideways sweep that hits it with F3's outer face (unsensed)."""
     sweep = {"name": "shove", "kind": "sweep", "close": False,
-             "waypoints": [{"xyz": [-0.25, -0.03, 0.15], "rpy": SIDE}, {"xyz": [0.15, -0.03, 0.15], "rpy": SIDE}]}
+             "waypoints": [{"xyz": [-0.06, -0.12, 0.18], "rpy": SIDE}, {"xyz": [-0.06, 0.0, 0.18], "rpy": SIDE},
+                           {"xyz": [-0.06, 0.10, 0.18], "rpy": SIDE}]}
     return box_config(name="testtower", mesh={"recipe": {"kind": "box", "size": [0.04, 0.04, 0.26]}},
                       mass=0.05, wrts=[box_config().goal_wrt.model_dump(), sweep])
+
+
+def quiet_hand(scale=1e-4):
+    """The hand with every noise σ scaled down, to see the noise-free geometry."""
+    h = load_hand()
+    s = h.sensors
+    sensors = s.model_copy(update={
+        "tip": s.tip.model_copy(update={"position_sigma": s.tip.position_sigma * scale, "normal_sigma": s.tip.normal_sigma * scale}),
+        "pad": s.pad.model_copy(update={"position_sigma": s.pad.position_sigma * scale, "normal_sigma": s.pad.normal_sigma * scale}),
+    })
+    return hand_model(h.model_copy(update={"sensors": sensors, "proprioception_sigma": h.proprioception_sigma * scale}))

@@ -14,18 +14,7 @@ from rrg_cli.geometry.hand import hand_model
 from rrg_cli.geometry.mesh import load_object_mesh
 from rrg_cli.core.pose import rpy_matrix, se3
 
-from backend_objects import block_config
-
-
-def quiet_hand(scale=1e-4):
-    """The hand with every noise σ scaled down, to see the noise-free geometry."""
-    h = load_hand()
-    s = h.sensors
-    sensors = s.model_copy(update={
-        "tip": s.tip.model_copy(update={"position_sigma": s.tip.position_sigma * scale, "normal_sigma": s.tip.normal_sigma * scale}),
-        "pad": s.pad.model_copy(update={"position_sigma": s.pad.position_sigma * scale, "normal_sigma": s.pad.normal_sigma * scale}),
-    })
-    return hand_model(h.model_copy(update={"sensors": sensors, "proprioception_sigma": h.proprioception_sigma * scale}))
+from backend_objects import block_config, quiet_hand
 
 
 def test_grasp_at_the_true_pose_succeeds(box_cfg):

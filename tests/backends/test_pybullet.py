@@ -1,0 +1,98 @@
+"""The PyBullet world: grasps, offsets, knock-overs, agreement with the geometric backend."""
+
+import numpy as np
+import pytest
+
+from backend_objects import HERE, block_config, box_config, quiet_hand, tower_config
+
+E0 = np.array(HERE)
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("RRG_CACHE", str(tmp_path / "cache"))
+
+
+def world(cfg, seed=0, **kw):
+    from rrg_cli.backends.pybullet_world import PyBulletBackend
+
+    return PyBulletBackend(cfg, seed, **kw)
+
+
+def test_box_grasp_at_the_estimate_succeeds():
+    cfg = box_config()
+    with world(cfg) as b:
+        b.reset(E0)
+        obs = b.execute(cfg.goal_wrt, E0)
+        assert obs.reached_end
+        sensors = {c.sensor for c in obs.contacts}
+        assert "f3_tip" in sensors and sensors & {"f1_tip", "f2_tip"}
+        assert all(c.stage > 0 for c in obs.contacts) and obs.finger_contact.all()
+        out = b.lift_and_check(cfg.goal_wrt, E0, cfg.goal)
+        assert out.outcome == "success" and out.success and out.held
+        assert out.details["object_height"] > 0.08
+
+
+def test_true_pose_3cm_off_moves_the_sensed_contact_3cm():
+    cfg = block_config()
+    with world(cfg, hand=quiet_hand()) as b:
+        b.reset(E0)
+        a = b.execute(cfg.wrt("poke"), E0)
+        b.reset(E0 + [0.03, 0.0, 0.0])
+        c = b.execute(cfg.wrt("poke"), E0)
+    assert [x.sensor for x in a.contacts] == [x.sensor for x in c.contacts] == ["f3_tip"]
+    assert not a.reached_end and not c.reached_end
+    d = np.linalg.norm(c.contacts[0].position - a.contacts[0].position)
+    assert d == pytest.approx(0.03, abs=0.005)
+    assert c.stop_pose[0, 3] - a.stop_pose[0, 3] == pytest.approx(0.03, abs=0.005)
+
+
+def test_a_shoved_tall_object_is_knocked_over():
+    cfg = tower_config()
+    with world(cfg) as b:
+        b.reset(E0)
+        obs = b.execute(cfg.wrt("shove"), E0)
+        assert obs.reached_end and not obs.contacts  # only unsensed link sides touched it
+        assert b.max_tilt > np.radians(45)
+        out = b.lift_and_check(cfg.goal_wrt, E0, cfg.goal)
+    assert out.outcome == "knocked_over" and not out.success
+
+
+def test_geometric_and_pybullet_agree_on_the_first_contact():
+    from rrg_cli.backends.geometric import GeometricBackend
+
+    cfg = block_config()
+    g = GeometricBackend(cfg, seed=1, hand=quiet_hand())
+    g.reset(E0)
+    og = g.execute(cfg.wrt("poke"), E0)
+    with world(cfg, seed=1, hand=quiet_hand()) as b:
+        b.reset(E0)
+        op = b.execute(cfg.wrt("poke"), E0)
+    kind = lambda s: s.rsplit("_", 1)[-1]  # noqa: E731 - tip / pad
+    assert og.contacts and op.contacts
+    assert kind(og.contacts[0].sensor) == kind(op.contacts[0].sensor) == "tip"
+    assert np.linalg.norm(og.contacts[0].position - op.contacts[0].position) < 0.015
+    assert np.linalg.norm(og.stop_pose[:3, 3] - op.stop_pose[:3, 3]) < 0.015
+
+
+def test_infeasible_estimate_raises():
+    from rrg_cli.core.errors import InfeasibleError
+
+    cfg = box_config()
+    with world(cfg) as b:
+        with pytest.raises(InfeasibleError, match="infeasible at the estimate"):
+            b.execute(cfg.goal_wrt, np.array([2.0, 0.0, 0.0]))
+
+
+def test_record_writes_a_gif(tmp_path):
+    from PIL import Image
+
+    cfg = box_config()
+    gif = tmp_path / "run.gif"
+    with world(cfg, record=gif) as b:
+        b.reset(E0)
+        b.execute(cfg.goal_wrt, E0)
+    im = Image.open(gif)
+    assert im.n_frames > 10 and im.size == (320, 240)
