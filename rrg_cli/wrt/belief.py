@@ -14,7 +14,7 @@ from typing import Callable, Union
 
 import numpy as np
 from scipy.ndimage import map_coordinates
-from scipy.optimize import fmin
+from scipy.optimize import minimize
 
 from ..core.errors import RrgError
 from ..core.object_config import GridSpec, ObjectConfig
@@ -265,7 +265,7 @@ class BeliefGrid:
 
         Sums Gaussians of variance ``mls_variance_cells`` (in squared grid spacings) centred at
         every cell within ±``mls_radius_cells`` of the best cell, weighted by their
-        probabilities, and finds the peak of that sum with ``scipy.optimize.fmin`` started at
+        probabilities, and finds the peak of that sum with Nelder–Mead (``scipy.optimize.fmin``'s method) started at
         the best cell: between grid points where the sampled function is smooth, never pulled
         to the far edge of the block the way a weighted mean is (Fig. 3-2).
         """
@@ -290,7 +290,11 @@ class BeliefGrid:
             return -float(w @ np.exp(-d2 * inv2v))
 
         # The sum is normalised to a peak near 1, so absolute tolerances are meaningful.
-        u = fmin(neg_smoothed, np.zeros(3), xtol=1e-4, ftol=1e-10, disp=False)
+        # Nelder–Mead (fmin's method) from the best cell, with a starting simplex of 0.3 cells
+        # rather than fmin's 0.025 % one, which needs ~2.5× the evaluations to reach the peak
+        simplex = np.vstack([np.zeros(3), 0.3 * np.eye(3)])
+        u = minimize(neg_smoothed, np.zeros(3), method="Nelder-Mead",
+                     options={"initial_simplex": simplex, "xatol": 1e-4, "fatol": 1e-10}).x
         pose = self.poses()[tuple(best)] + u * self.spacing
         pose[2] = wrap_angle(pose[2])
         return pose

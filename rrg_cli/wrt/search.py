@@ -71,11 +71,17 @@ class PlanningModel:
             self._loglik_cache[key] = ll.reshape(art.table.grid.shape)
         return self._loglik_cache[key]
 
-    def success(self, belief: BeliefGrid, e: np.ndarray) -> float:
-        """max over feasible goal WRTs of P_b(G(τ_g(e))) (§3.11.1)."""
+    def success(self, belief: BeliefGrid, e: np.ndarray, to_world: np.ndarray | None = None) -> float:
+        """max over feasible goal WRTs of P_b(G(τ_g(e))) (§3.11.1).
+
+        ``belief`` and ``e`` may live in another frame than the world's (the search keeps
+        branch beliefs in their WRT's stored frame): ``to_world`` maps that frame's poses to
+        the world, where feasibility is judged. P_b(G) itself depends only on e⁻¹·w.
+        """
+        e_world = e if to_world is None else pose.compose(to_world, e)
         best = 0.0
         for name, mask in self.goal_masks.items():
-            if self.feasible(self.object.wrt(name), e):
+            if self.feasible(self.object.wrt(name), e_world):
                 best = max(best, p_goal(belief, e, self.omegas[name].table, mask))
         return best
 
@@ -100,18 +106,19 @@ class ForwardSearch:
 
     # --- values -------------------------------------------------------------------------
 
-    def leaf_value(self, belief: BeliefGrid, e: np.ndarray) -> float:
+    def leaf_value(self, belief: BeliefGrid, m: np.ndarray, to_world: np.ndarray) -> float:
         if self.leaf == "entropy":
             return belief.max_entropy() - belief.entropy()
-        return self.model.success(belief, e)
+        return self.model.success(belief, m, to_world)
 
-    def candidates(self, e: np.ndarray) -> list[WRTConfig]:
-        return [w for w in self.model.object.wrts if self.model.feasible(w, e)]
+    def candidates(self, e_world: np.ndarray) -> list[WRTConfig]:
+        return [w for w in self.model.object.wrts if self.model.feasible(w, e_world)]
 
-    def branches(self, belief: BeliefGrid, e: np.ndarray, wrt: WRTConfig):
-        """Kept observation branches of ``wrt`` at e, and the belief relative to its e₀."""
+    def branches(self, belief: BeliefGrid, m: np.ndarray, wrt: WRTConfig):
+        """Kept observation branches of ``wrt`` run at the belief's most likely state m, and
+        the belief shifted to be relative to the WRT's reference e₀ (§3.11.2)."""
         art = self.model.omegas[wrt.name]
-        shifted, lost = belief.shifted(e, art.table.e0, art.table.grid)
+        shifted, lost = belief.shifted(m, art.table.e0, art.table.grid)
         b = shifted.probs.ravel() * (1.0 - lost)
         labels = art.clusters.labels
         n = art.clusters.clusters_final
@@ -126,12 +133,12 @@ class ForwardSearch:
             total += probs[c]
         return kept, shifted
 
-    def branch_belief(self, shifted: BeliefGrid, e: np.ndarray, wrt: WRTConfig, br: Branch) -> BeliefGrid:
-        """The world belief after observing branch ``br``'s canonical observation at e."""
-        art = self.model.omegas[wrt.name]
-        table = art.table
+    def branch_belief(self, shifted: BeliefGrid, wrt: WRTConfig, br: Branch) -> BeliefGrid:
+        """The belief after observing branch ``br``'s canonical observation, in the e₀-frame of
+        ``shifted`` (no interpolation back: the next level shifts from there directly)."""
+        table = self.model.omegas[wrt.name].table
         sel = table.sensor[br.canonical_cell] >= 0
-        # contacts of the canonical outcome, placed in the e₀-frame "world" of ``shifted``
+        # contacts of the canonical outcome, placed in the e₀-frame of ``shifted``
         cpos = pose.apply(table.e0, table.reported_pos[br.canonical_cell][sel].astype(float))
         cnrm = pose.rotate(table.e0, table.reported_nrm[br.canonical_cell][sel].astype(float))
         mass = transition_mass(shifted, cpos, cnrm, self.model.com, self.model.params.transition)
@@ -140,44 +147,46 @@ class ForwardSearch:
         post = shifted.with_probs(w if w.sum() > 0 else mass)
         if wrt.kind == "reorient":
             post = reorient(post, wrt.rotation, self.model.params.transition, self.model.com)
-        back, _ = post.shifted(table.e0, e, shifted.grid)
-        return back
+        return post
 
-    def q_value(self, belief: BeliefGrid, e: np.ndarray, wrt: WRTConfig, depth: int, record: bool):
-        kept, shifted = self.branches(belief, e, wrt)
+    def q_value(self, belief: BeliefGrid, m: np.ndarray, to_world: np.ndarray, wrt: WRTConfig,
+                depth: int, record: bool):
+        """Expected value of ``wrt`` at the node (belief in a frame mapped to the world by
+        ``to_world``, most likely state m in that frame), minus the action cost."""
+        kept, shifted = self.branches(belief, m, wrt)
         total = sum(br.probability for br in kept)
         if total <= 0:
             return -self.model.params.search.action_cost, kept
+        e0 = self.model.omegas[wrt.name].table.e0
+        # a pose w' of the e₀-frame is the pose (to_world·m·e₀⁻¹)·w' of the world
+        child_to_world = pose.compose(pose.compose(to_world, m), pose.inverse(e0))
         value = 0.0
         for br in kept:
             self.nodes += 1
             try:
-                child = self.branch_belief(shifted, e, wrt, br)
+                child = self.branch_belief(shifted, wrt, br)
+                cm = child.mls(self.model.params.belief)
             except EmptyBeliefError:
                 br.value = 0.0
                 continue
             if depth <= 1:
-                br.value = self.leaf_value(child, child.mls(self.model.params.belief))
+                br.value = self.leaf_value(child, cm, child_to_world)
             else:
-                br.value, sub = self.value(child, depth - 1, record)
+                br.value, sub = self.value(child, cm, child_to_world, depth - 1, record)
                 if record:
                     br.child = sub
             value += br.probability / total * br.value
         return value - self.model.params.search.action_cost, kept
 
-    def value(self, belief: BeliefGrid, depth: int, record: bool = False):
-        e = belief.mls(self.model.params.belief)
-        best, tree = -np.inf, {"mls": e.tolist(), "actions": {}}
-        for wrt in self.candidates(e):
-            q, kept = self.q_value(belief, e, wrt, depth, record and depth > 1)
-            tree["actions"][wrt.name] = {
-                "value": q,
-                "branches": [{"p": br.probability, "value": br.value, "cluster": br.cluster,
-                              **({"child": br.child} if br.child else {})} for br in kept],
-            }
+    def value(self, belief: BeliefGrid, m: np.ndarray, to_world: np.ndarray, depth: int, record: bool = False):
+        e_world = pose.compose(to_world, m)
+        best, tree = -np.inf, {"mls": e_world.tolist(), "actions": {}}
+        for wrt in self.candidates(e_world):
+            q, kept = self.q_value(belief, m, to_world, wrt, depth, record and depth > 1)
+            tree["actions"][wrt.name] = _tree_entry(q, kept)
             best = max(best, q)
         if best == -np.inf:  # nothing feasible here: the leaf value stands
-            best = self.leaf_value(belief, e)
+            best = self.leaf_value(belief, m, to_world)
         return best, tree
 
     # --- the verb -----------------------------------------------------------------------
@@ -186,19 +195,20 @@ class ForwardSearch:
         t0 = time.perf_counter()
         self.nodes = 0
         e = belief.mls(self.model.params.belief)
+        identity = np.zeros(3)
         values, branches, tree = {}, {}, {"mls": e.tolist(), "actions": {}}
         for wrt in self.candidates(e):
-            q, kept = self.q_value(belief, e, wrt, self.horizon, record=True)
+            q, kept = self.q_value(belief, e, identity, wrt, self.horizon, record=True)
             values[wrt.name] = q
             branches[wrt.name] = [br.probability for br in kept]
-            tree["actions"][wrt.name] = {
-                "value": q,
-                "branches": [{"p": br.probability, "value": br.value, "cluster": br.cluster,
-                              **({"child": br.child} if br.child else {})} for br in kept],
-            }
-        if not values:
-            return None, {"values": {}, "branches": {}, "tree": tree, "nodes": 0, "mls": e.tolist(),
-                          "seconds": time.perf_counter() - t0, "horizon": self.horizon}
-        action = max(values, key=values.get)
-        return action, {"values": values, "branches": branches, "tree": tree, "nodes": self.nodes,
-                        "mls": e.tolist(), "seconds": time.perf_counter() - t0, "horizon": self.horizon}
+            tree["actions"][wrt.name] = _tree_entry(q, kept)
+        info = {"values": values, "branches": branches, "tree": tree, "nodes": self.nodes, "mls": e.tolist(),
+                "horizon": self.horizon}
+        action = max(values, key=values.get) if values else None
+        info["seconds"] = time.perf_counter() - t0
+        return action, info
+
+
+def _tree_entry(q: float, kept: list[Branch]) -> dict:
+    return {"value": q, "branches": [{"p": br.probability, "value": br.value, "cluster": br.cluster,
+                                      **({"child": br.child} if br.child else {})} for br in kept]}

@@ -74,8 +74,9 @@ def brute_force_q(model: PlanningModel, belief: BeliefGrid, wrt_name: str) -> fl
         mass = transition_mass(shifted, pose.apply(table.e0, p), pose.rotate(table.e0, n), model.com,
                                model.params.transition)
         w = mass * np.exp(ll - ll.max()).reshape(mass.shape)
-        child, _ = shifted.with_probs(w).shifted(table.e0, e, shifted.grid)
-        value += b[cell] * model.success(child, child.mls(model.params.belief))
+        child = shifted.with_probs(w)  # in the e0-frame: world = e·e0⁻¹·(that frame)
+        to_world = pose.compose(e, pose.inverse(table.e0))
+        value += b[cell] * model.success(child, child.mls(model.params.belief), to_world)
         total += b[cell]
     return value / total - model.params.search.action_cost
 
