@@ -88,17 +88,18 @@ def qmdp_upper(T: np.ndarray, R: np.ndarray, gamma: float, tol: float = 1e-9) ->
     return Q
 
 
-def fib_upper(TO: np.ndarray, R: np.ndarray, gamma: float, Q: np.ndarray,
+def fib_upper(T: np.ndarray, O: np.ndarray, R: np.ndarray, gamma: float, Q: np.ndarray,
               deadline: float, tol: float = 1e-7) -> np.ndarray:
-    """Fast informed bound: Q(a,s) = R(a,s) + γ Σ_z max_a' Σ_s' TO[a,s,s',z] Q(a',s').
+    """Fast informed bound: Q(a,s) = R(a,s) + γ Σ_z max_a' Σ_s' T[a,s,s'] O[a,s',z] Q(a',s').
 
-    TO: (A, S, S, Z) = P(s', z | s, a); Q: (A, S) an upper bound (QMDP). Every iterate stays an
-    upper bound (the operator is monotone and QMDP dominates its fixed point), so stopping at
-    the deadline is safe.
+    T: (A,S,S), O: (A,S,Z), Q: (A,S) an upper bound (QMDP). Every iterate stays an upper bound
+    (the operator is monotone and QMDP dominates its fixed point), so stopping at the deadline
+    is safe.
     """
     for _ in range(100_000):
-        # M[a, s, z, a'] = Σ_s' TO[a,s,s',z] Q[a',s']
-        M = np.einsum("astz,bt->aszb", TO, Q, optimize=True)
+        # M[a, s, z, a'] = Σ_s' T[a,s,s'] O[a,s',z] Q[a',s']
+        OQ = O[:, :, :, None] * Q.T[None, :, None, :]  # (A, S', Z, A')
+        M = np.einsum("ast,atzb->aszb", T, OQ, optimize=True)
         new = np.minimum(Q, R + gamma * M.max(-1).sum(-1))
         if np.max(np.abs(new - Q)) < tol * max(1.0, np.abs(Q).max()) or time.perf_counter() > deadline:
             return new
@@ -140,10 +141,17 @@ class _Upper:
         cb = B @ self.c
         if self.k == 0:
             return cb
-        P, v = self.B[: self.k], self.v[: self.k]
-        gap = v - P @ self.c  # (k,) ≤ 0: how far each point lies below the corner plane
+        # a point whose support is not inside b's contributes a ratio of 0 (no correction), so
+        # only points supported inside the batch's joint support need the ratio computation
+        cols = (B > 0).any(0)
+        P = self.B[: self.k]
+        inside = ~(P[:, ~cols] > 0).any(1)
+        if not inside.any():
+            return cb
+        P = P[inside][:, cols]
+        gap = self.v[: self.k][inside] - self.B[: self.k][inside] @ self.c  # ≤ 0
         with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(P[None] > 0, B[:, None, :] / P[None], np.inf).min(-1)  # (m, k)
+            ratio = np.where(P[None] > 0, B[:, None, cols] / P[None], np.inf).min(-1)  # (m, k')
         return cb + np.minimum(0.0, (ratio * gap[None]).min(1))
 
     def add(self, b: np.ndarray, value: float) -> None:
@@ -169,11 +177,6 @@ class _Upper:
 
 # ---------------------------------------------------------------------------------------------
 
-def transition_observation(model: POMDP) -> np.ndarray:
-    """TO[a, s, s', z] = T[a, s, s'] O[a, s', z].  Returns (A, S, S, Z)."""
-    return model.T[:, :, :, None] * model.O[:, None, :, :]
-
-
 def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                max_depth: int = 1000, start: np.ndarray | None = None) -> HSVIResult:
     """Run HSVI on ``model`` from ``start`` (default ``model.start``) until gap ≤ ε or timeout (s)."""
@@ -182,36 +185,38 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     if not 0 < gamma < 1:
         raise ModelError(f"HSVI needs a discount strictly between 0 and 1, the model has {gamma}; "
                          f"set 'discount:' below 1.")
-    T, R = model.T, model.R
+    T, R, O = model.T, model.R, model.O
     A, S, _ = T.shape
-    TO = transition_observation(model)
+    Z = O.shape[2]
     b0 = np.asarray(model.start if start is None else start, float)
 
     alphas = blind_lower(T, R, gamma)
     lower = _Lower(alphas, np.arange(A))
-    Q = fib_upper(TO, R, gamma, qmdp_upper(T, R, gamma), deadline=t0 + 0.25 * timeout)
+    Q = fib_upper(T, O, R, gamma, qmdp_upper(T, R, gamma), deadline=t0 + 0.1 * timeout)
     upper = _Upper(Q.max(0))
-
-    Z = model.O.shape[2]
     counts = {"backups": 0}
 
     def successors(b):
-        P = np.einsum("s,astz->atz", b, TO, optimize=True)  # (A, S', Z) unnormalised
-        return P, P.sum(1)
+        """P[a, s', z] = P(s', z | b, a) (A, S, Z), its (a, z) support and P(z | b, a) (A, Z)."""
+        P = (b @ T)[:, :, None] * O  # T and O factorise: never form the (A, S, S, Z) tensor
+        pz = P.sum(1)
+        return P, pz, pz > 1e-15
 
-    def upper_q(b, P):
-        ub = upper.values(P.transpose(0, 2, 1).reshape(A * Z, S)).reshape(A, Z)
+    def upper_q(b, P, live):
+        ub = np.zeros((A, Z))
+        ub[live] = upper.values(P.transpose(0, 2, 1)[live])
         return b @ R.T + gamma * ub.sum(1)
 
     def backup(b):
-        P, pz = successors(b)
-        q = upper_q(b, P)
+        P, pz, live = successors(b)
+        q = upper_q(b, P, live)
         upper.add(b, float(q.max()))
-        # lower: for each (a, z) the best current vector at the successor belief
-        scores = np.einsum("atz,nt->azn", P, lower.V, optimize=True)
-        best = scores.argmax(-1)  # (A, Z)
-        G = lower.V[best]  # (A, Z, S')
-        cand = R + gamma * np.einsum("astz,azt->as", TO, G, optimize=True)
+        # lower: for each possible (a, z) the best current vector at the successor belief;
+        # impossible pairs may take any vector (every choice is some policy's value)
+        best = np.zeros((A, Z), int)
+        best[live] = (P.transpose(0, 2, 1)[live] @ lower.V.T).argmax(1)
+        W = np.einsum("atz,azt->at", O, lower.V[best])  # Σ_z O[a,s',z] α_{a,z}(s')
+        cand = R + gamma * np.einsum("ast,at->as", T, W)
         a = int(np.argmax(cand @ b))
         if cand[a] @ b > lower.values(b[None])[0] + 1e-12:
             lower.add(cand[a], a)
@@ -224,24 +229,25 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         b, path = b0, []
         for depth in range(max_depth):
             lo, up = lower.values(b[None])[0], upper.values(b[None])[0]
-            if up - lo <= epsilon * gamma ** (-depth):
+            if up - lo <= epsilon * gamma ** (-depth) or time.perf_counter() - t0 > timeout:
                 break
             path.append(b)
             # backing up on the way down as well as on the way back spreads improvements
             # around cycles (e.g. Tiger's reset to b₀) within one trial
             backup(b)
-            P, pz = successors(b)
-            a = int(np.argmax(upper_q(b, P)))
-            flat = P[a].T  # (Z, S')
-            width = upper.values(flat) - lower.values(flat)  # = pz * gap(b_az), homogeneous
-            excess = width - pz[a] * epsilon * gamma ** (-(depth + 1))
-            z = int(np.argmax(excess))
-            if pz[a, z] <= 0:
+            P, pz, live = successors(b)
+            a = int(np.argmax(upper_q(b, P, live)))
+            zs = np.flatnonzero(live[a])
+            if len(zs) == 0:
                 break
-            b = flat[z] / pz[a, z]
+            flat = P[a].T[zs]  # (k, S')
+            width = upper.values(flat) - lower.values(flat)  # = pz · gap(b_az): homogeneous
+            excess = width - pz[a, zs] * epsilon * gamma ** (-(depth + 1))
+            z = zs[int(np.argmax(excess))]
+            b = P[a, :, z] / pz[a, z]
+        for bb in reversed(path):
             if time.perf_counter() - t0 > timeout:
                 break
-        for bb in reversed(path):
             backup(bb)
         trials += 1
         lo0, up0 = lower.values(b0[None])[0], upper.values(b0[None])[0]

@@ -33,3 +33,7 @@ CLUSTERS_FINAL = "clusters_final"
 COLLISION_GROUP = "collision"  # group holding the convex pieces of one mesh
 COLLISION_VERTICES = "vertices"  # dataset (n, 3) float64: every hull's vertices, object frame, m
 COLLISION_OFFSETS = "offsets"  # dataset (h + 1,) int64: hull i is vertices[offsets[i]:offsets[i+1]]
+FINITE_MODEL = "model"            # group: T, O, R, start (datasets); states/actions/observations (attrs)
+FINITE_POLICY = "policy"          # group: vectors, actions (datasets)
+FINITE_SUMMARY = "summary"        # attr (JSON): counts, bounds, timings, seed
+FINITE_ARRAYS = ("T", "O", "R", "start")

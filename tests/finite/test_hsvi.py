@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rrg_cli.finite.hsvi import blind_lower, fib_upper, qmdp_upper, solve_hsvi, transition_observation
+from rrg_cli.finite.hsvi import blind_lower, fib_upper, qmdp_upper, solve_hsvi
 from rrg_cli.finite.pomdp_format import read_pomdp
 
 from exact2 import exact_value_at, exact_values
@@ -44,7 +44,7 @@ def test_initial_bounds_are_bounds():
     exact = (beliefs @ G.T).max(1)
     low = (beliefs @ blind_lower(m.T, m.R, m.discount).T).max(1)
     qm = qmdp_upper(m.T, m.R, m.discount)
-    fib = fib_upper(transition_observation(m), m.R, m.discount, qm, deadline=float("inf"))
+    fib = fib_upper(m.T, m.O, m.R, m.discount, qm, deadline=float("inf"))
     assert np.all(low <= exact + SLACK)
     assert np.all((beliefs @ fib.T).max(1) >= exact - SLACK)
     assert np.all(fib <= qm + 1e-9)

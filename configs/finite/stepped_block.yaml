@@ -1,0 +1,34 @@
+# One finger placed in the corner of the left (lower) step of a stepped block (§2.4, Table 2.1).
+name: stepped_block
+robot:
+  fingers: 1
+  finger_width: 0.01
+  finger_length: 0.10
+objects:
+  - [-0.06, 0.0, 0.00, 0.03]   # lower step
+  - [0.00, 0.0, 0.05, 0.07]    # upper block
+workspace:
+  x: [-0.20, 0.20]
+  y_top: 0.16
+goal:
+  kind: corner
+  point: [0.0, 0.03]          # the finger's bottom-right corner in the step's corner
+  tolerance: 0.005
+sampling:
+  starts: 1500
+  start_height: 0.15
+  cluster_distance: 0.004
+  samples_per_cluster: 3
+  stop_past_event: 0.0005
+rewards: {goal: 15, wrong_lift: -50, step: -1, limit: -5}
+noise: {p_miss: 0.1, p_other: 0.05, p_overshoot: 0.15, unstable_margin: 0.003}
+discount: 0.95
+solver: {epsilon: 0.01, timeout: 10}
+evaluation:
+  object_scale: [0.85, 1.15]
+  finger_width: 0.012
+  finger_length: 0.095
+  p_miss: 0.08
+  overshoot: 0.004
+  max_steps: 30
+  fixed_policy: LDRRURRRF

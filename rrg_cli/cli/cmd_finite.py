@@ -1,0 +1,49 @@
+"""`rrg build-model` and `rrg solve` (chapter 2)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from .output import console, emit_json
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("build-model")
+    def build_model_cmd(config: Path = typer.Option(..., "--config", help="configs/finite/*.yaml"),
+                        seed: int = typer.Option(0, "--seed"),
+                        json: bool = typer.Option(False, "--json")) -> None:
+        """Planar abstraction (§2.2) + stochastic model (§2.3.2) + HSVI, cached."""
+        from ..finite.pipeline import build_model
+
+        out = build_model(config, seed)
+        keys = ["abstract_states", "actions", "observations", "alpha_vectors", "lower", "upper",
+                "hsvi_seconds", "artifact"]
+        if json:
+            emit_json({k: out[k] for k in keys})
+        else:
+            if out["cached"]:
+                console.print(f"up to date: {out['artifact']} (no work done)")
+            for k in keys + ["open_gripper_states", "clusters"]:
+                console.print(f"{k}: {out[k]}")
+
+    @app.command("solve")
+    def solve_cmd(file: Path = typer.Argument(..., help="a Cassandra .pomdp file"),
+                  timeout: float = typer.Option(10.0, "--timeout"),
+                  epsilon: float = typer.Option(1e-3, "--epsilon"),
+                  json: bool = typer.Option(False, "--json")) -> None:
+        """Solve any .pomdp file with HSVI."""
+        from ..finite.hsvi import solve_hsvi
+        from ..finite.pomdp_format import read_pomdp
+
+        m = read_pomdp(file)
+        r = solve_hsvi(m, epsilon=epsilon, timeout=timeout)
+        S, A, Z = m.shape
+        out = {"states": S, "actions": A, "observations": Z, "lower": r.lower, "upper": r.upper,
+               "seconds": r.seconds, "alpha_vectors": int(len(r.policy.vectors))}
+        if json:
+            emit_json(out)
+        else:
+            for k, v in out.items():
+                console.print(f"{k}: {v}")

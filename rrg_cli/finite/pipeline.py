@@ -1,0 +1,47 @@
+"""`build-model`: world → samples → abstract POMDP → HSVI → cached artifact (+ .pomdp export)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..store.h5 import artifact_path
+from ..store.keys import cache_key, file_hash
+from .abstraction import sample_clusters
+from .config import FiniteConfig, load_finite_config
+from .hsvi import solve_hsvi
+from .pomdp_format import write_pomdp
+from .stochastic import abstract_model
+from .store import load_finite, save_finite
+from .world import make_world
+
+
+def build_model(config_path: Path, seed: int = 0) -> dict:
+    cfg: FiniteConfig = load_finite_config(config_path)
+    key = cache_key("finite", {"config": cfg, "seed": seed, "config_file": file_hash(config_path)})
+    path = artifact_path("finite", key, cfg.name)
+    cached = load_finite(path, key)
+    if cached is not None:
+        return {**cached[2], "artifact": str(path), "cached": True}
+    w = make_world(cfg)
+    rng = np.random.default_rng(seed)  # the only random draws: the start configurations
+    am = abstract_model(w, cfg, sample_clusters(w, cfg, rng))
+    res = solve_hsvi(am.pomdp, cfg.solver.epsilon, cfg.solver.timeout)
+    summary = {"abstract_states": int(len(am.codes)), "open_gripper_states": int(am.open_gripper.sum()),
+               "clusters": am.n_clusters, "actions": len(am.pomdp.actions),
+               "observations": len(am.pomdp.observations), "alpha_vectors": int(len(res.policy.vectors)),
+               "lower": res.lower, "upper": res.upper, "hsvi_seconds": res.seconds, "seed": seed,
+               "rng": "numpy default_rng(seed): start x ~ U(workspace.x)"}
+    save_finite(path, key, cfg.model_dump(mode="json"), am.pomdp, res.policy, summary)
+    write_pomdp(am.pomdp, path.with_suffix(".pomdp"))
+    return {**summary, "artifact": str(path), "pomdp_file": str(path.with_suffix(".pomdp")), "cached": False}
+
+
+def load_built(config_path: Path, seed: int = 0):
+    """Build (or reuse) the model of a config; returns (cfg, model, policy, summary)."""
+    cfg = load_finite_config(config_path)
+    build_model(config_path, seed)
+    key = cache_key("finite", {"config": cfg, "seed": seed, "config_file": file_hash(config_path)})
+    model, policy, summary = load_finite(artifact_path("finite", key, cfg.name), key)
+    return cfg, model, policy, summary
