@@ -1,0 +1,100 @@
+"""The on-line loop on the geometric backend: contacts move the belief towards the truth."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from rrg_cli.backends import make_backend
+from rrg_cli.core.object_config import load_object
+from rrg_cli.wrt.belief import BeliefGrid
+from rrg_cli.wrt.loop import run_trial, sample_true_pose
+from rrg_cli.wrt.planner import planning_model
+
+BOX = {
+    "name": "loopbox",
+    "mesh": {"recipe": {"kind": "box", "size": [0.05, 0.08, 0.12]}},
+    "mass": 0.3, "friction": 0.5, "resting_pose": [0.0, 0.0, 0.0],
+    "goal": {"x_tol": 0.015, "y_tol": 0.015, "theta_tol": 0.15},
+    "wrts": [
+        # top-down, fingers closing across the 5 cm side: F3 on one face, F1/F2 on the other
+        {"name": "goal", "kind": "goal", "open_angle": -0.3, "waypoints": [
+            {"xyz": [0, 0, 0.40], "rpy": [3.1416, 0, 1.5708]}, {"xyz": [0, 0, 0.30], "rpy": [3.1416, 0, 1.5708]},
+            {"xyz": [0, 0, 0.16], "rpy": [3.1416, 0, 1.5708]}]},
+    ],
+    "uncertainty": {
+        "high": {"sigma": [0.02, 0.02, 0.2], "grid": {"shape": [15, 15, 9], "spacing": [0.01, 0.01, 0.1]}},
+        "low": {"sigma": [0.01, 0.01, 0.05], "grid": {"shape": [15, 15, 9], "spacing": [0.0025, 0.0025, 0.01]}},
+    },
+}
+
+
+@pytest.fixture
+def box_cfg(tmp_path, monkeypatch):
+    monkeypatch.setenv("RRG_CACHE", str(tmp_path / "cache"))
+    folder = tmp_path / "loopbox"
+    folder.mkdir()
+    (folder / "object.yaml").write_text(yaml.safe_dump(BOX))
+    return load_object(folder)
+
+
+def test_three_cm_off_gives_contacts_that_move_the_estimate_towards_the_truth(box_cfg):
+    model = planning_model(box_cfg, "high")
+    truth = np.array([0.03, 0.0, 0.0])
+    backend = make_backend("geometric", box_cfg, seed=1)
+    steps = []
+    result = run_trial(box_cfg, model, "rrg-goal", backend, truth, seed=1, on_step=steps.append)
+    first = steps[0]
+    assert first.contacts > 0
+    start = BeliefGrid.from_preset(box_cfg, "high").mls()
+    after = np.asarray(first.mean)
+    assert np.linalg.norm(after[:2] - truth[:2]) < np.linalg.norm(start[:2] - truth[:2]) - 0.01
+    assert result.actions == len(steps) >= 1
+
+
+def test_true_pose_at_the_estimate_succeeds_in_one_action(box_cfg):
+    model = planning_model(box_cfg, "high")
+    result = run_trial(box_cfg, model, "open-loop", make_backend("geometric", box_cfg, seed=0), np.zeros(3), seed=0)
+    assert result.success and result.outcome == "success" and result.actions == 1
+
+
+def test_rrg_goal_declares_success_once_the_belief_is_inside_the_goal(box_cfg):
+    # the fingers pin x and θ but not y along the 8 cm face (the §3.9 box): a y tolerance
+    # wider than that ambiguity lets the belief reach 1 − δ
+    cfg = box_cfg.model_copy(update={"goal": box_cfg.goal.model_copy(update={"y_tol": 0.05})})
+    model = planning_model(cfg, "high")
+    result = run_trial(cfg, model, "rrg-goal", make_backend("geometric", cfg, seed=3), np.array([0.01, 0.0, 0.05]), seed=3)
+    assert result.declared_success and result.success
+    assert result.actions < 10
+
+
+def test_open_loop_runs_exactly_one_goal_action(box_cfg):
+    model = planning_model(box_cfg, "high")
+    result = run_trial(box_cfg, model, "open-loop", make_backend("geometric", box_cfg, seed=2),
+                       np.array([0.04, 0.04, 0.3]), seed=2)
+    assert result.actions == 1 and result.steps[0].wrt == "goal"
+
+
+def test_true_poses_are_reproducible_from_the_seed(box_cfg):
+    a, b = sample_true_pose(box_cfg, "high", 7), sample_true_pose(box_cfg, "high", 7)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, sample_true_pose(box_cfg, "high", 8))
+
+
+def test_grasp_json_has_the_issue_keys(box_cfg, tmp_path, capsys):
+    from rrg_cli.cli.app import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["grasp", "--object", box_cfg.folder, "--backend", "geometric", "--strategy", "rrg-goal",
+              "--out", str(tmp_path / "run"), "--json"])
+    assert exc.value.code == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("object", "strategy", "seed", "true_pose", "success", "declared_success", "outcome", "actions",
+                "steps", "seconds"):
+        assert key in out
+    assert set(out["steps"][0]) == {"wrt", "contacts", "entropy", "p_goal", "plan_seconds", "execute_seconds",
+                                    "update_seconds"}
+    lines = (tmp_path / "run" / "run.jsonl").read_text().splitlines()
+    assert json.loads(lines[-1])["type"] == "outcome" and len(lines) == out["actions"] + 1
+    assert (tmp_path / "run" / "step01.png").is_file()
