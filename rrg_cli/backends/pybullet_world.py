@@ -26,9 +26,27 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
 import trimesh
-from pybullet_utils import bullet_client
+
+
+@contextlib.contextmanager
+def _c_stdout_to_stderr():
+    """Bullet's C code prints banners ("pybullet build time", "argv[0]=") on file descriptor
+    1; stdout belongs to ``--json``, so send them to stderr."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+with _c_stdout_to_stderr():
+    import pybullet as pb
+    from pybullet_utils import bullet_client
 
 from ..core import pose
 from ..core.backend import GraspOutcome, contacts_meet_goal, within_goal_tolerance
@@ -223,7 +241,8 @@ class PyBulletBackend:
         self.frames: list = []
         self.steps = 0
         try:
-            self.sim = bullet_client.BulletClient(connection_mode=pb.GUI if gui else pb.DIRECT)
+            with _c_stdout_to_stderr():
+                self.sim = bullet_client.BulletClient(connection_mode=pb.GUI if gui else pb.DIRECT)
         except Exception as exc:  # pybullet raises a bare error when no display is there
             raise RrgError(f"cannot open the PyBullet {'window' if gui else 'world'} ({exc}); "
                            f"drop --gui on a machine without a display.") from None
