@@ -275,6 +275,11 @@ def simulate(
     active = np.ones(m, bool)
 
     chords = arm_chords(waypoints)
+    # each link's points move as one small rigid group: test the groups, not the whole hand,
+    # against each cell's object box, and transform only the points that can reach it
+    groups = [np.flatnonzero((point_finger == f) & (hand.point_link == link))
+              for f in range(-1, F) for link in range(3)]
+    groups = [g for g in groups if len(g)]
     for ci, ch in enumerate(chords):
         idx = np.flatnonzero(active)
         if not len(idx):
@@ -285,16 +290,28 @@ def simulate(
             continue
         pa = local @ ch.start[:3, :3].T + ch.start[:3, 3]
         pb = local @ ch.end[:3, :3].T + ch.end[:3, 3]
-        h = _cast(scene, _to_cells(cells[idx], pa), _vec_to_cells(cells[idx], pb - pa))
-        if not len(h.rows):
+        found = []
+        for g in groups:
+            ca, cb = pa[g].mean(axis=0), pb[g].mean(axis=0)
+            radius = float(max(np.linalg.norm(pa[g] - ca, axis=1).max(), np.linalg.norm(pb[g] - cb, axis=1).max())) + 1e-3
+            sub = idx[_near_box(cells[idx], ca, cb, radius, scene.lo, scene.hi)]
+            if not len(sub):
+                continue
+            h = _cast(scene, _to_cells(cells[sub], pa[g]), _vec_to_cells(cells[sub], pb[g] - pa[g]))
+            if len(h.rows):
+                found.append((sub[h.rows], g[h.point], h.t, h.pos, h.nrm))
+        if not found:
             continue
-        hit = idx[h.rows]
+        cell_of, point, t, pos, nrm = (np.concatenate(a) for a in zip(*found))
+        order = np.lexsort((t, cell_of))  # each cell's earliest hit over all groups
+        first = order[np.unique(cell_of[order], return_index=True)[1]]
+        hit = cell_of[first]
         active[hit] = False
         stop_chord[hit] = ci
-        contact_point[hit, 0] = h.point
-        contact_pos[hit, 0] = _from_cells(cells[hit], h.pos)
-        contact_nrm[hit, 0] = _from_cells(cells[hit], h.nrm, vectors=True)
-        stop_pose[hit] = _interp_pose(ch.start, ch.end, h.t.astype(np.float64))
+        contact_point[hit, 0] = point[first]
+        contact_pos[hit, 0] = _from_cells(cells[hit], pos[first])
+        contact_nrm[hit, 0] = _from_cells(cells[hit], nrm[first], vectors=True)
+        stop_pose[hit] = _interp_pose(ch.start, ch.end, t[first].astype(np.float64))
 
     finger_angle = np.tile(opened, (m, 1)).astype(np.float32)
     if close:
@@ -339,24 +356,38 @@ def _close_fingers(scene, hand, spread, open_angle, cells, stop_pose, contact_po
         # a finger that made the arm's first contact is already pressed against the object
         live = (contact_point[:, 0] < 0) | (point_finger[np.maximum(contact_point[:, 0], 0)] != k)
         finger_angle[live, k] = q_max
-        # per closing chord, a sphere around the finger's points, placed in every cell at once
-        both = np.concatenate([local[:-1], local[1:]], axis=1)  # (steps, 2p, 3)
-        centres = both.mean(axis=1)
-        radii = np.max(np.linalg.norm(both - centres[:, None], axis=2), axis=1) + 1e-3
-        cc = R @ centres.T.astype(np.float32) + T[:, :, None]  # (m, 3, steps)
-        near_all = np.ones(cc[:, 0].shape, bool)
-        for ax in range(3):
-            near_all &= (cc[:, ax] + radii >= scene.lo[ax]) & (cc[:, ax] - radii <= scene.hi[ax])
+        # per closing chord and link, a sphere around the link's points, placed in every cell
+        # at once: only the links that can reach a cell's object box are transformed
+        link_of = np.array([spec.link for spec in hand.finger_specs[k]])
+        links = [np.flatnonzero(link_of == lk) for lk in np.unique(link_of)]
+        near_all = []
+        for g in links:
+            both = np.concatenate([local[:-1, g], local[1:, g]], axis=1)  # (steps, 2|g|, 3)
+            centres = both.mean(axis=1)
+            radii = np.max(np.linalg.norm(both - centres[:, None], axis=2), axis=1) + 1e-3
+            cc = R @ centres.T.astype(np.float32) + T[:, :, None]  # (m, 3, steps)
+            ok = np.ones(cc[:, 0].shape, bool)
+            for ax in range(3):
+                ok &= (cc[:, ax] + radii >= scene.lo[ax]) & (cc[:, ax] - radii <= scene.hi[ax])
+            near_all.append(ok)
         for j in range(n_steps):
-            near = np.flatnonzero(live & near_all[:, j])
-            if not len(near):
+            found = []
+            for g, ok in zip(links, near_all):
+                near = np.flatnonzero(live & ok[:, j])
+                if not len(near):
+                    continue
+                a, b = local[j, g], local[j + 1, g]
+                h = _cast(scene, _framed(R[near], T[near], a), _framed(R[near], None, b - a))
+                if len(h.rows):
+                    found.append((near[h.rows], g[h.point], h.t, h.pos, h.nrm))
+            if not found:
                 continue
-            a, b = local[j], local[j + 1]
-            h = _cast(scene, _framed(R[near], T[near], a), _framed(R[near], None, b - a))
-            if len(h.rows):
-                hit = near[h.rows]
-                finger_angle[hit, k] = qs[j] + h.t * (qs[j + 1] - qs[j])
-                contact_point[hit, 1 + k] = first_index + h.point
-                contact_pos[hit, 1 + k] = _from_cells(cells[hit], h.pos)
-                contact_nrm[hit, 1 + k] = _from_cells(cells[hit], h.nrm, vectors=True)
-                live[hit] = False
+            cell_of, point, t, pos, nrm = (np.concatenate(x) for x in zip(*found))
+            order = np.lexsort((t, cell_of))
+            first = order[np.unique(cell_of[order], return_index=True)[1]]
+            hit = cell_of[first]
+            finger_angle[hit, k] = qs[j] + t[first] * (qs[j + 1] - qs[j])
+            contact_point[hit, 1 + k] = first_index + point[first]
+            contact_pos[hit, 1 + k] = _from_cells(cells[hit], pos[first])
+            contact_nrm[hit, 1 + k] = _from_cells(cells[hit], nrm[first], vectors=True)
+            live[hit] = False
