@@ -18,7 +18,7 @@ mesh:
   origin: as_is
 mass: 1.2
 friction: 0.5
-resting_pose: [0, 0.08, 0]
+resting_pose: [0, 0, -1.5708]   # handle towards the robot, reached from the +y side
 goal:                          # Fig. 4-5
   x_tol: 0.05
   y_tol: 0.05
@@ -28,13 +28,15 @@ goal:                          # Fig. 4-5
     - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [0, -0.144, 0.135], radius: 0.04}
     - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0, -0.144, 0.185], radius: 0.04}
 wrts:
-  # Handle grasp from behind (rpy 0, π/2, 0: thumb +y): palm centred on the handle bar, F3 through
-  # the loop between bar and body, F1/F2 outside; the fingers close on the 1.4 cm bar.
+  # Handle grasp from behind, i.e. from world +y at the resting θ (rpy 0, π/2, 0: thumb +y): palm
+  # centred on the handle bar, F3 through the loop between bar and body, F1/F2 outside; the fingers
+  # close on the 1.4 cm bar. Starts above and behind the handle (a start far behind would sit at
+  # the WAM's shoulder), drops, then moves in.
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.4, -0.137, 0.35], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.3, -0.137, 0.16], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.135, -0.137, 0.38], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.135, -0.137, 0.16], rpy: [0.0, 1.5708, 0.0]}
       - {xyz: [-0.035, -0.137, 0.16], rpy: [0.0, 1.5708, 0.0]}
     spread: 0.0
     close: true
@@ -47,12 +49,13 @@ wrts:
       - {xyz: [0, 0, 0.27], rpy: [3.1416, 0.0, 0.0]}
     spread: 0.0
     close: true
-  # Side approach to the -x side of the body: fingertips then palm meet the wall (x).
+  # Side approach to the -x side of the body: starts above and behind, drops, moves in; fingertips
+  # then palm meet the wall (x).
   - name: info2
     kind: info
     waypoints:
-      - {xyz: [-0.4, 0, 0.4], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.3, 0, 0.12], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.16, 0, 0.4], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.16, 0, 0.12], rpy: [0.0, 1.5708, 0.0]}
       - {xyz: [-0.06, 0, 0.12], rpy: [0.0, 1.5708, 0.0]}
     spread: 0.0
     close: true
@@ -79,14 +82,15 @@ wrts:
     spread: 0.0
     close: true
     open_angle: -0.3
-  # Horizontal sweep along -y across the workspace at low height, palm leading (rpy π/2, 0, 0
-  # faces the palm to -y), fingers held closed (§3.10.4).
+  # Sweep along world -y (object +x at the resting θ = -π/2) across the ±12 cm region at low
+  # height (§3.10.4): palm leading, pitched 45° down (rpy 3π/4, 0, π/2) so the wrist rides above
+  # and behind the palm and both ends stay in reach; fingers held closed.
   - name: sweep
     kind: sweep
     waypoints:
-      - {xyz: [0, 0.42, 0.2], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [-0.2, 0.0, 0.38], rpy: [2.3562, 0.0, 1.5708]}
+      - {xyz: [-0.2, 0.0, 0.06], rpy: [2.3562, 0.0, 1.5708]}
+      - {xyz: [0.2, 0.0, 0.06], rpy: [2.3562, 0.0, 1.5708]}
     spread: 0.0
     close: false
     open_angle: 1.5

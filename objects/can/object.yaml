@@ -12,15 +12,16 @@ goal:                          # Fig. 4-5
   theta_tol: null
   contacts: []
 wrts:
-  # Enveloping grasp from behind: palm +z along +x (rpy 0, π/2, 0: thumb +y), can axis 4.5 cm
-  # in front of the palm; starts 12 cm above the can, comes down behind it with the fingers
-  # opened round it, moves 2 cm in, closes.
+  # Enveloping grasp from above-behind: palm pitched 20° down from +x (rpy 0, π/2 + 0.35, 0: thumb
+  # +y), can axis 4.5 cm ahead of the palm at mid-height. A level approach this low drives the
+  # WAM's elbow into the table; the pitch lifts the wrist 7 cm. Starts 17 cm above the approach,
+  # drops behind the can with the fingers opened round it, moves 2 cm in, closes.
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.065, 0, 0.245], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.065, 0, 0.07], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.045, 0, 0.07], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.0611, 0, 0.2623], rpy: [0.0, 1.9208, 0.0]}
+      - {xyz: [-0.0611, 0, 0.0923], rpy: [0.0, 1.9208, 0.0]}
+      - {xyz: [-0.0423, 0, 0.0854], rpy: [0.0, 1.9208, 0.0]}
     spread: 0.0
     close: true
     open_angle: -0.3
@@ -33,14 +34,15 @@ wrts:
       - {xyz: [0, 0, 0.2], rpy: [3.1416, 0.0, 0.0]}
     spread: 0.0
     close: true
-  # Horizontal sweep along -y across the workspace at low height, palm leading (rpy π/2, 0, 0
-  # faces the palm to -y), fingers held closed (§3.10.4).
+  # Sweep along -y across the ±12 cm region at low height (§3.10.4): palm leading, pitched 45°
+  # down (rpy 3π/4, 0, 0) so the wrist rides above and behind the palm and both ends stay in
+  # reach; fingers held closed. Starts high above the +y end, clear of the 95 % region.
   - name: sweep
     kind: sweep
     waypoints:
-      - {xyz: [0, 0.42, 0.2], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0.0, 0.2, 0.3], rpy: [2.3562, 0.0, 0.0]}
+      - {xyz: [0.0, 0.2, 0.06], rpy: [2.3562, 0.0, 0.0]}
+      - {xyz: [0.0, -0.2, 0.06], rpy: [2.3562, 0.0, 0.0]}
     spread: 0.0
     close: false
     open_angle: 1.5

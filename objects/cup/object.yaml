@@ -12,13 +12,14 @@ goal:                          # Fig. 4-5
   theta_tol: null
   contacts: []
 wrts:
-  # Enveloping grasp from behind (rpy 0, π/2, 0: thumb +y), cup axis 4.5 cm in front of the palm.
+  # Enveloping grasp from above-behind (rpy 0, π/2 + 0.3, 0: palm pitched 17° down, thumb +y), cup
+  # axis 4.5 cm ahead of the palm; the pitch keeps the WAM's elbow off the table.
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.065, 0, 0.215], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.065, 0, 0.055], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.045, 0, 0.055], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.0621, 0, 0.2492], rpy: [0.0, 1.8708, 0.0]}
+      - {xyz: [-0.0621, 0, 0.0792], rpy: [0.0, 1.8708, 0.0]}
+      - {xyz: [-0.043, 0, 0.0733], rpy: [0.0, 1.8708, 0.0]}
     spread: 0.0
     close: true
     open_angle: -0.3
@@ -32,14 +33,15 @@ wrts:
       - {xyz: [0, 0, 0.15], rpy: [3.1416, 0.0, 0.0]}
     spread: 0.0
     close: true
-  # Horizontal sweep along -y across the workspace at low height, palm leading (rpy π/2, 0, 0
-  # faces the palm to -y), fingers held closed (§3.10.4).
+  # Sweep along -y across the ±12 cm region at low height (§3.10.4): palm leading, pitched 45°
+  # down (rpy 3π/4, 0, 0) so the wrist rides above and behind the palm and both ends stay in
+  # reach; fingers held closed. Starts high above the +y end, clear of the 95 % region.
   - name: sweep
     kind: sweep
     waypoints:
-      - {xyz: [0, 0.42, 0.2], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0.0, 0.2, 0.3], rpy: [2.3562, 0.0, 0.0]}
+      - {xyz: [0.0, 0.2, 0.06], rpy: [2.3562, 0.0, 0.0]}
+      - {xyz: [0.0, -0.2, 0.06], rpy: [2.3562, 0.0, 0.0]}
     spread: 0.0
     close: false
     open_angle: 1.5

@@ -18,7 +18,7 @@ mesh:
   origin: as_is
 mass: 0.8
 friction: 0.5
-resting_pose: [0, 0.08, 0]
+resting_pose: [0, 0, -1.5708]   # handle towards the robot, reached from the +y side
 goal:                          # Fig. 4-5
   x_tol: 0.05
   y_tol: 0.05
@@ -28,15 +28,17 @@ goal:                          # Fig. 4-5
     - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [0, -0.1575, 0.045], radius: 0.04}
     - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0, -0.1575, 0.095], radius: 0.04}
 wrts:
-  # Handle grasp from behind (rpy 0, π/2, 0: thumb +y): the palm centred on the handle's outer arc,
-  # F3 passes through the loop (between handle and cup), F1/F2 outside; the 1 cm ring enters
-  # between the straight fingers' tips, then they close on it.
+  # Handle grasp from behind, i.e. from world +y at the resting θ (rpy 0, π/2 + 0.2, 0: thumb +y,
+  # palm pitched 11° down so the WAM's elbow clears the table): the palm centred on the handle's
+  # outer arc, F3 passes through the loop (between handle and cup), F1/F2 outside; the 1 cm ring
+  # enters between the straight fingers' tips, then they close on it. Starts above and behind the
+  # handle (a start far behind would sit at the WAM's shoulder), drops, then moves in.
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.4, -0.1525, 0.35], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.3, -0.1525, 0.07], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.03, -0.1525, 0.07], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.128, -0.1525, 0.31], rpy: [0.0, 1.7708, 0.0]}
+      - {xyz: [-0.128, -0.1525, 0.0899], rpy: [0.0, 1.7708, 0.0]}
+      - {xyz: [-0.03, -0.1525, 0.07], rpy: [0.0, 1.7708, 0.0]}
     spread: 0.0
     close: true
   # Top-down into the cup: closing presses the fingers on the inner wall (x and y).
@@ -49,25 +51,27 @@ wrts:
     spread: 0.0
     close: true
     open_angle: -0.3
-  # Side approach to the -x side of the cup, away from the handle: fingertips then palm meet
-  # the wall (x, and θ only through the handle if a finger catches it).
+  # Side approach to the -x side of the cup, away from the handle: starts above and behind, drops,
+  # moves in; fingertips then palm meet the wall (x, and θ only through the handle if a finger
+  # catches it).
   - name: info2
     kind: info
     waypoints:
-      - {xyz: [-0.4, 0, 0.35], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.3, 0, 0.1], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.16, 0, 0.35], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.16, 0, 0.1], rpy: [0.0, 1.5708, 0.0]}
       - {xyz: [-0.06, 0, 0.1], rpy: [0.0, 1.5708, 0.0]}
     spread: 0.0
     close: true
     open_angle: -0.3
-  # Horizontal sweep along -y across the workspace at low height, palm leading (rpy π/2, 0, 0
-  # faces the palm to -y), fingers held closed (§3.10.4).
+  # Sweep along world -y (object +x at the resting θ = -π/2) across the ±12 cm region at low
+  # height (§3.10.4): palm leading, pitched 45° down (rpy 3π/4, 0, π/2) so the wrist rides above
+  # and behind the palm and both ends stay in reach; fingers held closed.
   - name: sweep
     kind: sweep
     waypoints:
-      - {xyz: [0, 0.42, 0.2], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [-0.22, 0.0, 0.3], rpy: [2.3562, 0.0, 1.5708]}
+      - {xyz: [-0.22, 0.0, 0.06], rpy: [2.3562, 0.0, 1.5708]}
+      - {xyz: [0.22, 0.0, 0.06], rpy: [2.3562, 0.0, 1.5708]}
     spread: 0.0
     close: false
     open_angle: 1.5

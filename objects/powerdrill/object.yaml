@@ -42,15 +42,16 @@ wrts:
     spread: 0.0
     close: true
     open_angle: -0.3           # fingers opened out so the 4 cm handle enters between the tips
-  # Top-down onto the chuck end (yaw π/2: F3 in front of the chuck face, F1/F2 behind it,
-  # spread apart) so fingers land on the chuck's round side and its flat front face:
-  # informative in x, y and θ, but small enough to miss under high uncertainty.
+  # Onto the chuck end from above-behind (yaw π/2: F3 in front of the chuck face, F1/F2 behind it,
+  # spread apart), the palm pitched 40° from vertical towards +x (rpy 2.4416, 0, π/2): straight
+  # down over the chuck is out of the WAM's reach. The fingers land on the chuck's round side and
+  # its flat front face: informative in x, y and θ, but small enough to miss under high uncertainty.
   - name: info1
     kind: info
     waypoints:
-      - {xyz: [0.19, 0.0, 0.42], rpy: [3.1416, 0.0, 1.5708]}
-      - {xyz: [0.19, 0.0, 0.36], rpy: [3.1416, 0.0, 1.5708]}
-      - {xyz: [0.19, 0.0, 0.30], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [0.0612, 0.0, 0.403], rpy: [2.4416, 0.0, 1.5708]}
+      - {xyz: [0.1127, 0.0, 0.3418], rpy: [2.4416, 0.0, 1.5708]}
+      - {xyz: [0.1578, 0.0, 0.2882], rpy: [2.4416, 0.0, 1.5708]}
     spread: 0.6
     close: true
   # Top-down across the rear of the motor body above the handle, fingers closing along x:
@@ -73,14 +74,15 @@ wrts:
       - {xyz: [-0.045, 0.0, 0.30], rpy: [3.1416, 0.0, 1.5708]}
     spread: 0.0
     close: true
-  # Horizontal sweep along -y across the workspace at battery height, palm leading (rpy π/2,0,0
-  # faces the palm to -y), fingers held closed.
+  # Sweep along -y across the ±12 cm region at battery height (§3.10.4): palm leading, pitched 45°
+  # down (rpy 3π/4, 0, 0) so the wrist rides above and behind the palm and both ends stay in
+  # reach; fingers held closed. Starts above the +y end, clear of the 95 % region.
   - name: sweep
     kind: sweep
     waypoints:
-      - {xyz: [0.03, 0.42, 0.20], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0.03, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0.03, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0.0, 0.2, 0.34], rpy: [2.3562, 0.0, 0.0]}
+      - {xyz: [0.0, 0.2, 0.06], rpy: [2.3562, 0.0, 0.0]}
+      - {xyz: [0.0, -0.2, 0.06], rpy: [2.3562, 0.0, 0.0]}
     spread: 0.0
     close: false
     open_angle: 1.5

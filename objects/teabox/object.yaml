@@ -15,14 +15,15 @@ goal:                          # Fig. 4-5
     - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [0, -0.035, 0.04], radius: 0.04}
     - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0, -0.035, 0.09], radius: 0.04}
 wrts:
-  # Side grasp from behind (rpy 0, π/2, 0): F3 on the +y face, F1/F2 on the -y face, palm 8 mm
-  # behind the -x face.
+  # Side grasp from above-behind (rpy 0, π/2 + 0.3, 0: palm pitched 17° down): F3 on the +y face,
+  # F1/F2 on the -y face, palm 1.5 cm behind the -x face; the pitch keeps the WAM's elbow off
+  # the table.
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.056, 0, 0.245], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.056, 0, 0.065], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.036, 0, 0.065], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.0621, 0, 0.2542], rpy: [0.0, 1.8708, 0.0]}
+      - {xyz: [-0.0621, 0, 0.0842], rpy: [0.0, 1.8708, 0.0]}
+      - {xyz: [-0.043, 0, 0.0783], rpy: [0.0, 1.8708, 0.0]}
     spread: 0.0
     close: true
     open_angle: -0.3
@@ -46,14 +47,15 @@ wrts:
       - {xyz: [0, 0.055, 0.155], rpy: [3.1416, 0.0, 0.0]}
     spread: 0.0
     close: true
-  # Horizontal sweep along -y across the workspace at low height, palm leading (rpy π/2, 0, 0
-  # faces the palm to -y), fingers held closed (§3.10.4).
+  # Sweep along -y across the ±12 cm region at low height (§3.10.4): palm leading, pitched 45°
+  # down (rpy 3π/4, 0, 0) so the wrist rides above and behind the palm and both ends stay in
+  # reach; fingers held closed. Starts high above the +y end, clear of the 95 % region.
   - name: sweep
     kind: sweep
     waypoints:
-      - {xyz: [0, 0.42, 0.2], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0.0, 0.2, 0.3], rpy: [2.3562, 0.0, 0.0]}
+      - {xyz: [0.0, 0.2, 0.06], rpy: [2.3562, 0.0, 0.0]}
+      - {xyz: [0.0, -0.2, 0.06], rpy: [2.3562, 0.0, 0.0]}
     spread: 0.0
     close: false
     open_angle: 1.5

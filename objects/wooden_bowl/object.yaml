@@ -33,14 +33,15 @@ wrts:
     spread: 0.0
     close: true
     open_angle: -0.3
-  # Horizontal sweep along -y across the workspace at low height, palm leading (rpy π/2, 0, 0
-  # faces the palm to -y), fingers held closed (§3.10.4).
+  # Sweep along -y across the ±12 cm region at low height (§3.10.4): palm leading, pitched 45°
+  # down (rpy 3π/4, 0, 0) so the wrist rides above and behind the palm and both ends stay in
+  # reach; fingers held closed. Starts high above the +y end, clear of the 95 % region.
   - name: sweep
     kind: sweep
     waypoints:
-      - {xyz: [0, 0.42, 0.2], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0, 0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
-      - {xyz: [0, -0.42, 0.06], rpy: [1.5708, 0.0, 0.0]}
+      - {xyz: [0.0, 0.2, 0.3], rpy: [2.3562, 0.0, 0.0]}
+      - {xyz: [0.0, 0.2, 0.06], rpy: [2.3562, 0.0, 0.0]}
+      - {xyz: [0.0, -0.2, 0.06], rpy: [2.3562, 0.0, 0.0]}
     spread: 0.0
     close: false
     open_angle: 1.5
