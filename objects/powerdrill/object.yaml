@@ -42,17 +42,18 @@ wrts:
     spread: 0.0
     close: true
     open_angle: -0.3           # fingers opened out so the 4 cm handle enters between the tips
-  # Onto the chuck end from above-behind (yaw π/2: F3 in front of the chuck face, F1/F2 behind it,
-  # spread apart), the palm pitched 40° from vertical towards +x (rpy 2.4416, 0, π/2): straight
-  # down over the chuck is out of the WAM's reach. The fingers land on the chuck's round side and
-  # its flat front face: informative in x, y and θ, but small enough to miss under high uncertainty.
+  # Onto the front of the motor and the chuck from above-behind (yaw π/2: F3 over the chuck, F1/F2
+  # over the motor body, spread wide), the palm pitched 40° from vertical towards +x (rpy 2.4416,
+  # 0, π/2): straight down that far forward is out of the WAM's reach. The fingers land on the
+  # motor's round sides and the chuck: informative in x, y and θ, but it misses the drill about
+  # half the time under high uncertainty (§4.2.1).
   - name: info1
     kind: info
     waypoints:
-      - {xyz: [0.0612, 0.0, 0.403], rpy: [2.4416, 0.0, 1.5708]}
-      - {xyz: [0.1127, 0.0, 0.3418], rpy: [2.4416, 0.0, 1.5708]}
-      - {xyz: [0.1578, 0.0, 0.2882], rpy: [2.4416, 0.0, 1.5708]}
-    spread: 0.6
+      - {xyz: [-0.0475, 0.0, 0.4189], rpy: [2.4416, 0.0, 1.5708]}
+      - {xyz: [0.0427, 0.0, 0.3118], rpy: [2.4416, 0.0, 1.5708]}
+      - {xyz: [0.0878, 0.0, 0.2582], rpy: [2.4416, 0.0, 1.5708]}
+    spread: 1.2
     close: true
   # Top-down across the rear of the motor body above the handle, fingers closing along x:
   # F1/F2 come down behind the motor's rear face, F3 on its top. Localises x and θ and rarely
