@@ -1,9 +1,10 @@
 """Model construction (§2.2.2): sampled ⟨s, a, s'⟩ triples, clustering, region splitting.
 
-From start configurations at the top of the workspace, every move is tried from every reached
-state; reached states with equal contacts (sensor readings and limit flags) closer than a
-threshold form one cluster (the primitive state); a cluster's successor under an action is the
-most frequent cluster its sampled members move to. Region splitting then finds the coarsest
+From stratified start configurations at the top of the workspace, every move is tried from
+every reached state; reached states with equal contacts (sensor readings and limit flags) in one
+cell of a fixed grid of side ``cluster_distance`` form one cluster (the primitive state); a
+cluster's successors are those of its simulated member nearest the cell centre. Both choices
+make the abstraction independent of the sampling seed (see :func:`sample_clusters`). Region splitting then finds the coarsest
 partition uniform in reward and observation whose regions are deterministically uniform under
 every action — Moore's refinement, vectorised over clusters.
 """
@@ -37,75 +38,111 @@ class Samples:
     moves: tuple[str, ...]
 
 
+GRID_OFFSET = 0.3719  # of a cell; see sample_clusters
+
+
+def stratified_starts(w: World, cfg: FiniteConfig, rng: np.random.Generator) -> np.ndarray:
+    """(n, 3) start configurations along the top of the workspace, one per equal x-stratum.
+
+    The thesis starts from "a discrete set of positions of the robot up at the top of the
+    workspace" (§2.2.2); stratifying (x_i = x0 + (i + u_i)·Δ, u_i ~ U(0, 1)) keeps the seed's
+    jitter but guarantees that every x-interval wider than Δ is sampled, whatever the seed.
+    """
+    s = cfg.sampling
+    x0, x1 = w.x_limits
+    x = x0 + (np.arange(s.starts) + rng.uniform(0, 1, s.starts)) * (x1 - x0) / s.starts
+    return np.stack([x, np.full(s.starts, s.start_height),
+                     np.full(s.starts, w.open_gap if w.fingers == 2 else 0.0)], 1)
+
+
 def sample_clusters(w: World, cfg: FiniteConfig, rng: np.random.Generator,
                     max_clusters: int = 20000) -> Samples:
+    """Sample ⟨s, a, s'⟩ from stratified starts, cluster the reached states, pick successors (§2.2.2).
+
+    Clusters are canonical, so that the abstraction does not depend on the sampling seed or on
+    the order in which states are reached: a cluster is a cell of a fixed grid of side
+    ``cluster_distance`` (members with equal contacts and L∞ distance under the threshold)
+    within one observation code, and clusters are numbered by (code, cell). Each cluster
+    simulates its first ``samples_per_cluster`` members and any later member nearer the cell
+    centre; its successors are the *whole* successor tuple (one per move) of the simulated
+    member nearest the centre. A cell straddling a behaviour boundary thus behaves like one
+    real configuration — the same one for every seed unless the boundary passes within about
+    one start spacing of the centre — rather than mixing two (a spurious abstract state).
+    """
     s = cfg.sampling
     moves = tuple(a for a in actions_for(w) if a != "lift")
-    x0, x1 = w.x_limits
-    starts = np.stack([rng.uniform(x0, x1, s.starts), np.full(s.starts, s.start_height),
-                       np.full(s.starts, w.open_gap if w.fingers == 2 else 0.0)], 1)
-    reps: list[np.ndarray] = []
-    codes: list[int] = []
+    d = s.cluster_distance
+    ids: dict[tuple, int] = {}
+    keys: list[tuple] = []
     simulated: list[int] = []
-    by_code: dict[int, list[int]] = {}
-    counts: list[dict] = []  # per cluster: {(action, next): n}
+    nearest: list[float] = []   # per cluster: smallest distance to the cell centre simulated so far
+    members: list[list[tuple[float, tuple, tuple]]] = []  # per cluster: (distance, q, successors)
 
-    def assign(q: np.ndarray, code: int) -> tuple[int, bool]:
-        """Cluster of q (leader clustering); second value: should q be simulated?"""
-        members = by_code.setdefault(code, [])
-        if members:
-            R = np.asarray([reps[i] for i in members])
-            d = np.abs(R - q).max(1)
-            j = int(np.argmin(d))
-            if d[j] < s.cluster_distance:
-                c = members[j]
-                if simulated[c] < s.samples_per_cluster:
-                    simulated[c] += 1
-                    return c, True
-                return c, False
-        c = len(reps)
-        if c >= max_clusters:
-            raise ModelError(f"{cfg.name}: more than {max_clusters} sampled clusters; raise "
-                             f"sampling.cluster_distance or simplify the world.")
-        reps.append(q.copy())
-        codes.append(code)
-        simulated.append(1)
-        counts.append({})
-        members.append(c)
-        return c, True
+    def assign(Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Cluster ids (n,), which configurations to simulate (n,) bool, their distances (n,)."""
+        codes = encode(observation_bits(w, Q))
+        # the grid is offset by an odd fraction of a cell so that no funnel point (edges, limits
+        # and stops at round millimetres) sits on a cell boundary, where rounding jitter
+        # would split one state into two
+        u = Q / d + GRID_OFFSET
+        cells = np.floor(u).astype(np.int64)
+        dist = np.linalg.norm(u - cells - 0.5, axis=1)  # from the cell centre, in cells
+        out = np.empty(len(Q), int)
+        sim = np.zeros(len(Q), bool)
+        for i, key in enumerate(zip(codes.tolist(), map(tuple, cells.tolist()))):
+            c = ids.get(key)
+            if c is None:
+                c = ids[key] = len(keys)
+                if c >= max_clusters:
+                    raise ModelError(f"{cfg.name}: more than {max_clusters} sampled clusters; raise "
+                                     f"sampling.cluster_distance or simplify the world.")
+                keys.append(key)
+                simulated.append(0)
+                nearest.append(np.inf)
+                members.append([])
+            # simulate the first few members, and any member nearer the centre than those
+            if simulated[c] < s.samples_per_cluster or dist[i] < nearest[c] - 1e-9:
+                simulated[c] += 1
+                nearest[c] = min(nearest[c], dist[i])
+                sim[i] = True
+            out[i] = c
+        return out, sim, dist
 
-    start_codes = encode(observation_bits(w, starts))
-    start_cluster = []
-    frontier_q, frontier_c = [], []
-    for q, code in zip(starts, start_codes):
-        c, sim = assign(q, int(code))
-        start_cluster.append(c)
-        if sim:
-            frontier_q.append(q)
-            frontier_c.append(c)
-    while frontier_q:
-        Q = np.asarray(frontier_q)
-        C = np.asarray(frontier_c)
-        frontier_q, frontier_c = [], []
+    starts = stratified_starts(w, cfg, rng)
+    start_cluster, sim, dist = assign(starts)
+    frontier_q, frontier_c, frontier_d = starts[sim], start_cluster[sim], dist[sim]
+    while len(frontier_q):
+        nxt_q, nxt_c, nxt_d, tuples = [], [], [], np.empty((len(frontier_q), len(moves)), int)
         for ai, a in enumerate(moves):
-            nxt = guarded_move(w, Q, a, stop_past=s.stop_past_event)
-            nc = encode(observation_bits(w, nxt))
-            for q, code, c in zip(nxt, nc, C):
-                c2, sim = assign(q, int(code))
-                counts[c][(ai, c2)] = counts[c].get((ai, c2), 0) + 1
-                if sim:
-                    frontier_q.append(q)
-                    frontier_c.append(c2)
-    k = len(reps)
-    succ = np.full((k, len(moves)), -1, int)
-    for c, table in enumerate(counts):
-        for (ai, c2), n in sorted(table.items(), key=lambda kv: -kv[1]):
-            if succ[c, ai] < 0:
-                succ[c, ai] = c2  # the most frequent outcome is the successor
-    R = np.asarray(reps)
-    goal = at_goal(w, R, cfg.goal.kind, cfg.goal.point, cfg.goal.tolerance)
-    start_counts = np.bincount(np.asarray(start_cluster), minlength=k)
-    return Samples(R, np.asarray(codes), succ, goal, start_counts, moves)
+            nxt = guarded_move(w, frontier_q, a, stop_past=s.stop_past_event)
+            c2, sim, dist = assign(nxt)
+            tuples[:, ai] = c2
+            nxt_q.append(nxt[sim])
+            nxt_c.append(c2[sim])
+            nxt_d.append(dist[sim])
+        for q, c, dq, t in zip(frontier_q, frontier_c, frontier_d, tuples):
+            members[c].append((float(dq), tuple(q.tolist()), tuple(t.tolist())))
+        frontier_q, frontier_c = np.concatenate(nxt_q), np.concatenate(nxt_c)
+        frontier_d = np.concatenate(nxt_d)
+    k = len(keys)
+    # canonical numbering: by (code, cell)
+    order = sorted(range(k), key=lambda c: keys[c])
+    rank = np.empty(k, int)
+    rank[order] = np.arange(k)
+    reps = np.zeros((k, 3))
+    succ = np.zeros((k, len(moves)), int)
+    codes = np.zeros(k, np.int64)
+    for c in range(k):
+        # the member nearest the cell centre speaks for the cell; the thesis's "most frequent
+        # outcome" would instead follow how many samples happen to fall on each side of a
+        # behaviour boundary inside the cell, which changes with the seed
+        _, q, t = min(members[c])
+        reps[rank[c]] = q
+        succ[rank[c]] = rank[np.asarray(t)]
+        codes[rank[c]] = keys[c][0]
+    goal = at_goal(w, reps, cfg.goal.kind, cfg.goal.point, cfg.goal.tolerance)
+    start_counts = np.bincount(rank[start_cluster], minlength=k)
+    return Samples(reps, codes, succ, goal, start_counts, moves)
 
 
 def split_regions(labels0: np.ndarray, succ: np.ndarray) -> np.ndarray:

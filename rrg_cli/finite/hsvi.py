@@ -111,6 +111,8 @@ def fib_upper(T: np.ndarray, O: np.ndarray, R: np.ndarray, gamma: float, Q: np.n
 # the bounds as objects over numpy arrays
 
 class _Lower:
+    """Γ: (n, S) alpha vectors and their actions; max_α α·b is a lower bound on V*."""
+
     def __init__(self, vectors: np.ndarray, actions: np.ndarray):
         self.V = vectors.copy()
         self.act = actions.copy()
@@ -126,60 +128,156 @@ class _Lower:
         self.V = np.vstack([self.V[keep], alpha])
         self.act = np.append(self.act[keep], action)
 
+    def prune(self, witnesses: np.ndarray) -> None:
+        """Keep the vectors that are best at some witness belief (m, S) (HSVI2's passive pruning).
+
+        Any subset of Γ is still a lower bound, so this only trades tightness away from the
+        beliefs the search has visited for speed at the ones it has.
+        """
+        best = np.unique((witnesses @ self.V.T).argmax(1))
+        self.V, self.act = self.V[best], self.act[best]
+
 
 class _Upper:
+    """Corner values c (S,) and belief points (b_i, v_i), read by sawtooth interpolation.
+
+    The points are kept as dense rows ``P`` (k, S) with their supports ``M`` (k, S) and their
+    gaps ``g_i = v_i − c·b_i`` (≤ 0), so that a batch of beliefs is read with matrix products.
+    """
+
     def __init__(self, corners: np.ndarray):
         self.c = corners.copy()
         S = len(corners)
-        self.B = np.zeros((64, S))
+        self.P = np.zeros((64, S))
+        self.M = np.zeros((64, S))   # float 0/1: the support, for the containment product
         self.v = np.zeros(64)
+        self.g = np.zeros(64)
         self.k = 0
         self.index: dict[bytes, int] = {}
 
     def values(self, B: np.ndarray) -> np.ndarray:
-        """Sawtooth interpolation at B: (m, S) (homogeneous of degree one, so any scale)."""
-        cb = B @ self.c
-        if self.k == 0:
-            return cb
-        # a point whose support is not inside b's contributes a ratio of 0 (no correction), so
-        # only points supported inside the batch's joint support need the ratio computation
-        cols = (B > 0).any(0)
-        P = self.B[: self.k]
-        inside = ~(P[:, ~cols] > 0).any(1)
-        if not inside.any():
-            return cb
-        P = P[inside][:, cols]
-        gap = self.v[: self.k][inside] - self.B[: self.k][inside] @ self.c  # ≤ 0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(P[None] > 0, B[:, None, cols] / P[None], np.inf).min(-1)  # (m, k')
-        return cb + np.minimum(0.0, (ratio * gap[None]).min(1))
+        """Sawtooth upper bound at each row of B: (m, S) (homogeneous of degree one: any scale).
 
-    def add(self, b: np.ndarray, value: float) -> None:
+        U(b) = c·b + min(0, min_i  ratio_i(b) · g_i),  ratio_i(b) = min_{s ∈ supp b_i} b(s)/b_i(s),
+        which is 0 unless supp b_i ⊆ supp b. Containment is one matrix product over the points
+        supported inside the batch's joint support; the ratios are computed only for the
+        contained (belief, point) pairs, as 1 / max_s b_i(s)/b(s).
+        """
+        cb = B @ self.c
+        k = self.k
+        if k == 0:
+            return cb
+        pos = B > 0
+        colmask = pos.any(0)
+        cols = np.flatnonzero(colmask)
+        # points with support outside the batch's joint support can never be contained
+        cand = np.flatnonzero(self.M[:k] @ (~colmask).astype(float) < 0.5)
+        if len(cand) == 0:
+            return cb
+        Pc = self.P[cand[:, None], cols[None, :]]        # (k', S')
+        outside = (~pos[:, cols]).astype(float) @ (Pc > 0).T.astype(float)  # (m, k')
+        mi, kj = np.nonzero(outside < 0.5)
+        if len(mi) == 0:
+            return cb
+        Bc = B[:, cols]
+        inv = np.zeros_like(Bc)
+        np.divide(1.0, Bc, out=inv, where=Bc > 0)
+        ratio = 1.0 / (Pc[kj] * inv[mi]).max(1)
+        corr = np.zeros(len(B))
+        np.minimum.at(corr, mi, ratio * self.g[cand[kj]])
+        return cb + corr
+
+    def add(self, b: np.ndarray, value: float) -> bool:
+        """Add the point (b, value) if it tightens the bound; True when something changed."""
         support = np.flatnonzero(b > 1e-12)
         if len(support) == 1:  # a corner: lower its value directly
             s = support[0]
-            self.c[s] = min(self.c[s], value)
-            return
+            if value < self.c[s] - 1e-12:
+                self.c[s] = value
+                self.g[: self.k] = self.v[: self.k] - self.P[: self.k] @ self.c
+                return True
+            return False
         key = np.round(b, 10).tobytes()
         j = self.index.get(key)
         if j is not None:  # a revisited belief: keep one point with the better value
-            self.v[j] = min(self.v[j], value)
-            return
+            if value < self.v[j] - 1e-12:
+                self.v[j] = value
+                self.g[j] = value - self.P[j] @ self.c
+                return True
+            return False
         if value >= self.values(b[None])[0] - 1e-12:
-            return  # no tighter than the interpolation already is
-        self.index[key] = self.k
+            return False  # no tighter than the interpolation already is
         if self.k == len(self.v):
-            self.B = np.vstack([self.B, np.zeros_like(self.B)])
-            self.v = np.concatenate([self.v, np.zeros_like(self.v)])
-        self.B[self.k], self.v[self.k] = b, value
+            grow = len(self.v)
+            self.P = np.vstack([self.P, np.zeros((grow, self.P.shape[1]))])
+            self.M = np.vstack([self.M, np.zeros((grow, self.M.shape[1]))])
+            self.v = np.concatenate([self.v, np.zeros(grow)])
+            self.g = np.concatenate([self.g, np.zeros(grow)])
+        i = self.k
+        self.index[key] = i
+        self.P[i], self.M[i], self.v[i] = b, b > 1e-12, value
+        self.P[i][~self.M[i].astype(bool)] = 0.0
+        self.g[i] = value - self.P[i] @ self.c
         self.k += 1
+        return True
+
+    def points(self) -> np.ndarray:
+        return self.P[: self.k]
 
 
 # ---------------------------------------------------------------------------------------------
 
+class _Backup:
+    """Everything one belief's backup needs, computed once from the model's arrays.
+
+    For a belief b, ``P[a, z, s'] = P(s', z | b, a)`` (A, Z, S) holds every child belief
+    τ(b, a, z) unnormalised (scaled by P(z | b, a)) in one array, so each bound is read at all
+    A·Z children with one matrix product.
+    """
+
+    def __init__(self, T, O, R, gamma):
+        self.T, self.R, self.gamma = T, R, gamma
+        self.Ot = np.ascontiguousarray(O.transpose(0, 2, 1))  # (A, Z, S')
+        self.A, self.Z = O.shape[0], O.shape[2]
+
+    def children(self, b: np.ndarray):
+        """(A, Z, S) unnormalised children and their (A, Z) probabilities."""
+        P = (b @ self.T)[:, None, :] * self.Ot
+        return P, P.sum(-1)
+
+    def evaluate(self, b, lower: _Lower, upper: _Upper):
+        """Children, P(z|b,a), upper Q (A,), the children's bounds (A, Z), argmax vectors (A, Z)."""
+        A, Z = self.A, self.Z
+        P, pz = self.children(b)
+        live = pz > 1e-15
+        flat = P[live]                                   # (m, S)
+        ub = np.zeros((A, Z))
+        lb = np.zeros((A, Z))
+        best = np.zeros((A, Z), int)
+        ub[live] = upper.values(flat)
+        scores = flat @ lower.V.T                        # (m, n)
+        best[live] = scores.argmax(1)
+        lb[live] = scores.max(1)
+        rb = self.R @ b
+        q_up = rb + self.gamma * ub.sum(1)
+        return P, pz, live, ub, lb, best, q_up
+
+    def lower_candidate(self, b, lower: _Lower, best):
+        """The point-based backup α at b from the argmax vectors best: (A, Z) → (α (S,), action)."""
+        # W[a, s'] = Σ_z O[a, s', z] α_{a,z}(s');  α_a = R_a + γ T_a W_a
+        W = np.einsum("azt,azt->at", self.Ot, lower.V[best])
+        cand = self.R + self.gamma * np.einsum("ast,at->as", self.T, W)
+        a = int(np.argmax(cand @ b))
+        return cand[a], a
+
+
 def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
-               max_depth: int = 1000, start: np.ndarray | None = None) -> HSVIResult:
-    """Run HSVI on ``model`` from ``start`` (default ``model.start``) until gap ≤ ε or timeout (s)."""
+               max_depth: int = 1000, start: np.ndarray | None = None,
+               prune_every: int = 200, sweep: bool = True) -> HSVIResult:
+    """Run HSVI on ``model`` from ``start`` (default ``model.start``) until gap ≤ ε or timeout (s).
+
+    ``prune_every``: backups between passive prunings of Γ against the visited beliefs.
+    """
     t0 = time.perf_counter()
     gamma = float(model.discount)
     if not 0 < gamma < 1:
@@ -187,69 +285,80 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                          f"set 'discount:' below 1.")
     T, R, O = model.T, model.R, model.O
     A, S, _ = T.shape
-    Z = O.shape[2]
     b0 = np.asarray(model.start if start is None else start, float)
 
-    alphas = blind_lower(T, R, gamma)
-    lower = _Lower(alphas, np.arange(A))
+    lower = _Lower(blind_lower(T, R, gamma), np.arange(A))
     Q = fib_upper(T, O, R, gamma, qmdp_upper(T, R, gamma), deadline=t0 + 0.1 * timeout)
     upper = _Upper(Q.max(0))
+    bk = _Backup(T, O, R, gamma)
     counts = {"backups": 0}
+    trail: list[np.ndarray] = [b0]  # beliefs visited, the witnesses for pruning Γ
 
-    def successors(b):
-        """P[a, s', z] = P(s', z | b, a) (A, S, Z), its (a, z) support and P(z | b, a) (A, Z)."""
-        P = (b @ T)[:, :, None] * O  # T and O factorise: never form the (A, S, S, Z) tensor
-        pz = P.sum(1)
-        return P, pz, pz > 1e-15
-
-    def upper_q(b, P, live):
-        ub = np.zeros((A, Z))
-        ub[live] = upper.values(P.transpose(0, 2, 1)[live])
-        return b @ R.T + gamma * ub.sum(1)
-
-    def backup(b):
-        P, pz, live = successors(b)
-        q = upper_q(b, P, live)
-        upper.add(b, float(q.max()))
-        # lower: for each possible (a, z) the best current vector at the successor belief;
-        # impossible pairs may take any vector (every choice is some policy's value)
-        best = np.zeros((A, Z), int)
-        best[live] = (P.transpose(0, 2, 1)[live] @ lower.V.T).argmax(1)
-        W = np.einsum("atz,azt->at", O, lower.V[best])  # Σ_z O[a,s',z] α_{a,z}(s')
-        cand = R + gamma * np.einsum("ast,at->as", T, W)
-        a = int(np.argmax(cand @ b))
-        if cand[a] @ b > lower.values(b[None])[0] + 1e-12:
-            lower.add(cand[a], a)
+    def update(b, ev=None):
+        """Back up both bounds at b; returns the evaluation it used."""
+        ev = bk.evaluate(b, lower, upper) if ev is None else ev
+        q_up, best = ev[6], ev[5]
+        upper.add(b, float(q_up.max()))
+        alpha, a = bk.lower_candidate(b, lower, best)
+        if alpha @ b > lower.values(b[None])[0] + 1e-12:
+            lower.add(alpha, a)
         counts["backups"] += 1
+        if counts["backups"] % prune_every == 0 and len(lower.V) > 4 * A:
+            lower.prune(np.vstack([np.asarray(trail[-2000:]), upper.points()]))
+        return ev
+
+    eye = np.eye(S)
+
+    def corner_sweep():
+        """Upper backups at every corner e_s, all at once: keeps c tight as the points improve."""
+        P = T.transpose(1, 0, 2)[:, :, None, :] * bk.Ot[None]  # (S, A, Z, S')
+        pz = P.sum(-1)
+        live = pz > 1e-15
+        ub = np.zeros(pz.shape)
+        ub[live] = upper.values(P[live])
+        q = R.T + gamma * ub.sum(-1)  # (S, A)
+        new = q.max(1)
+        better = new < upper.c - 1e-12
+        if better.any():
+            upper.c = np.minimum(upper.c, new)
+            upper.g[: upper.k] = upper.v[: upper.k] - upper.P[: upper.k] @ upper.c
+
+    def gap_at(b):
+        return float(upper.values(b[None])[0] - lower.values(b[None])[0])
 
     history = []
     trials = 0
-    gap0 = upper.values(b0[None])[0] - lower.values(b0[None])[0]
+    gap0 = gap_at(b0)
     while gap0 > epsilon and time.perf_counter() - t0 < timeout:
         b, path = b0, []
         for depth in range(max_depth):
+            if time.perf_counter() - t0 > timeout:
+                break
+            ev = bk.evaluate(b, lower, upper)
+            P, pz, live, ub, lb, best, q_up = ev
             lo, up = lower.values(b[None])[0], upper.values(b[None])[0]
-            if up - lo <= epsilon * gamma ** (-depth) or time.perf_counter() - t0 > timeout:
+            if up - lo <= epsilon * gamma ** (-depth):
                 break
             path.append(b)
             # backing up on the way down as well as on the way back spreads improvements
             # around cycles (e.g. Tiger's reset to b₀) within one trial
-            backup(b)
-            P, pz, live = successors(b)
-            a = int(np.argmax(upper_q(b, P, live)))
+            update(b, ev)
+            a = int(np.argmax(q_up))
             zs = np.flatnonzero(live[a])
             if len(zs) == 0:
                 break
-            flat = P[a].T[zs]  # (k, S')
-            width = upper.values(flat) - lower.values(flat)  # = pz · gap(b_az): homogeneous
-            excess = width - pz[a, zs] * epsilon * gamma ** (-(depth + 1))
+            # the children's widths are pz·gap(τ(b,a,z)) (the bounds are homogeneous)
+            excess = (ub[a, zs] - lb[a, zs]) - pz[a, zs] * epsilon * gamma ** (-(depth + 1))
             z = zs[int(np.argmax(excess))]
-            b = P[a, :, z] / pz[a, z]
+            b = P[a, z] / pz[a, z]
+        trail.extend(path)
         for bb in reversed(path):
             if time.perf_counter() - t0 > timeout:
                 break
-            backup(bb)
+            update(bb)
         trials += 1
+        if sweep:
+            corner_sweep()
         lo0, up0 = lower.values(b0[None])[0], upper.values(b0[None])[0]
         gap0 = up0 - lo0
         history.append((time.perf_counter() - t0, float(lo0), float(up0)))

@@ -49,13 +49,30 @@ def test_fixed_box_policy_follows_the_thesis_sequence():
     assert seen[-1] == "L-tip_L-in_R-tip_R-in"  # closed on the box
 
 
-@pytest.mark.xfail(strict=True, reason="count varies by a few states with the start samples (see report)")
-def test_box_abstract_state_count_is_stable_across_seeds():
-    cfg = load_finite_config(CONFIGS / "box.yaml")
+@pytest.mark.parametrize("name, states", [("box", 132), ("stepped_block", 33)])
+def test_abstract_state_count_is_stable_across_seeds(name, states):
+    from rrg_cli.finite.stochastic import abstract_model
+
+    cfg = load_finite_config(CONFIGS / f"{name}.yaml")
     w = make_world(cfg)
-    counts = set()
+    counts, starts = set(), []
     for seed in range(3):
-        from rrg_cli.finite.stochastic import abstract_model
-        am = abstract_model(w, cfg, sample_clusters(w, cfg, np.random.default_rng(seed)))
-        counts.add(len(am.codes))
-    assert len(counts) == 1
+        smp = sample_clusters(w, cfg, np.random.default_rng(seed))
+        counts.add(len(abstract_model(w, cfg, smp).codes))
+        starts.append(smp.start_counts.sum())
+    # the seeds do differ (jittered starts), the abstraction does not
+    assert counts == {states}
+    assert all(n == cfg.sampling.starts for n in starts)
+
+
+def test_stratified_starts_cover_every_stratum():
+    from rrg_cli.finite.abstraction import stratified_starts
+
+    cfg = load_finite_config(CONFIGS / "stepped_block.yaml")
+    w = make_world(cfg)
+    a = stratified_starts(w, cfg, np.random.default_rng(0))[:, 0]
+    b = stratified_starts(w, cfg, np.random.default_rng(1))[:, 0]
+    assert not np.allclose(a, b)
+    width = (w.x_limits[1] - w.x_limits[0]) / cfg.sampling.starts
+    idx = np.floor((a - w.x_limits[0]) / width).astype(int)
+    np.testing.assert_array_equal(idx, np.arange(cfg.sampling.starts))
