@@ -178,7 +178,16 @@ def run_trial(
 
 def sample_true_pose(cfg: ObjectConfig, level: str, seed: int) -> np.ndarray:
     """A true pose drawn from the initial uncertainty (§4.2: 'placed at random positions drawn
-    from the same distribution as the initial uncertainty'), reproducible from ``seed``."""
+    from the same distribution as the initial uncertainty'), reproducible from ``seed``.
+
+    Draws are truncated to the belief grid (redrawn until inside): a pose the grid cannot
+    represent can never be found, which would measure the grid's extent, not the method.
+    """
     rng = np.random.default_rng(seed)
-    sigma = np.asarray(cfg.preset(level).sigma, float)
-    return np.asarray(cfg.resting_pose, float) + rng.normal(0.0, 1.0, 3) * sigma
+    preset = cfg.preset(level)
+    sigma = np.asarray(preset.sigma, float)
+    half = (np.asarray(preset.grid.shape) - 1) / 2.0 * np.asarray(preset.grid.spacing)
+    while True:
+        offset = rng.normal(0.0, 1.0, 3) * sigma
+        if np.all(np.abs(offset) <= half):
+            return np.asarray(cfg.resting_pose, float) + offset
