@@ -24,9 +24,11 @@ discount: 0.95
 solver: {epsilon: 0.01, timeout: 10}
 evaluation:
   object_scale: [0.85, 1.15]
+  object_shift: 0.05      # m: the object is somewhere in x in [-0.05, 0.05] (§2.4)
   finger_width: 0.012
   finger_length: 0.095
   p_miss: 0.08
-  overshoot: 0.004
+  overshoot: 0.004        # m: a contact change is overshot by U(0, this) ...
+  p_overshoot: 0.2        # ... at 20% of the changes (sliding up a side misses the ledge, §2.5.2)
   max_steps: 30
   fixed_policy: LDRRURRDDDG

@@ -58,11 +58,13 @@ class SolverParams(Strict):
 
 class EvaluationParams(Strict):
     """The higher-fidelity simulation of §2.4 (see evaluate.py): other sizes, other sensing."""
-    object_scale: tuple[float, float] = (0.9, 1.1)   # each rectangle's width/height scaled by U(lo, hi)
+    object_scale: tuple[float, float] = (0.9, 1.1)   # the object's width/height scaled by U(lo, hi)
+    object_shift: float = Field(0.0, ge=0)           # m: the object's x position is U(−this, this)
     finger_width: float = Field(gt=0)
     finger_length: float = Field(gt=0)
     p_miss: float = Field(0.05, ge=0, lt=1)          # per sensor, per contact event and at the end
     overshoot: float = Field(0.004, ge=0)            # m: extra travel past a contact change, U(0, this)
+    p_overshoot: float = Field(1.0, ge=0, le=1)      # per contact change: does the move overshoot it?
     max_steps: int = Field(30, ge=1)
     fixed_policy: str                                  # letters L R U D O C G(=close+lift) F(=lift)
 

@@ -2,11 +2,15 @@
 
 Fidelity model chosen: a *continuous-contact* simulation (not PyBullet). It reuses the exact
 event-driven contact geometry of :mod:`moves`, but differs from the model the policy was built
-on: every trial scales each object rectangle by U(object_scale) about its base, the fingers have
-other width and length, contact changes are noticed through sensors that miss each contact with
-``p_miss`` at every event (so moves overshoot the states they should stop in) and the robot stops
-U(0, overshoot) further past a change than the model's fixed margin. The policy tracks a belief
-over the abstract states with the stochastic model and never sees the true configuration.
+on in the ways §2.4 names: every trial scales the object by U(object_scale) in width and height
+and places it at x ~ U(−object_shift, object_shift) (the robot does not know where it is); the
+fingers have another width and length; the sensors miss each contact with ``p_miss`` at every
+contact event (so moves run past the states they should stop in) and at the final reading; and
+at a fraction ``p_overshoot`` of the contact changes the controller curves ``U(0, overshoot)``
+past the change before stopping (§2.5.2: sliding up the side misses the middle step), where the
+model stops at a fixed margin. The policy tracks a belief over the abstract states with the
+stochastic model and never sees the true configuration; the fixed policies do not look at the
+sensors at all, so they fail exactly when the object is not where the sequence expects it.
 """
 
 from __future__ import annotations
@@ -37,9 +41,10 @@ def _hifi_world(cfg: FiniteConfig, rng: np.random.Generator):
     objs = np.asarray(cfg.objects, float).copy()
     # one scale per axis for the whole object, about the world origin: stacked pieces stay stacked
     sx, sy = rng.uniform(*e.object_scale, 2)
-    objs[:, [0, 2]] *= sx
+    dx = rng.uniform(-e.object_shift, e.object_shift)  # where the object is on the table (§2.4)
+    objs[:, [0, 2]] = objs[:, [0, 2]] * sx + dx
     objs[:, [1, 3]] *= sy
-    return make_world(cfg, objs, e.finger_width, e.finger_length), (sx, sy)
+    return make_world(cfg, objs, e.finger_width, e.finger_length), (sx, sy, dx)
 
 
 def _observe(w, q, rng, p_miss, obs_index: dict, n_contact: int) -> int:
@@ -57,9 +62,9 @@ def run_trial(cfg: FiniteConfig, model: POMDP, rng: np.random.Generator,
               policy: AlphaPolicy | None = None, fixed: str | None = None) -> TrialResult:
     """One episode: the POMDP policy (with belief tracking) or a fixed letter sequence."""
     e, rw = cfg.evaluation, cfg.rewards
-    w, (sx, sy) = _hifi_world(cfg, rng)
-    # the goal corner scales with the object
-    goal_point = None if cfg.goal.point is None else (cfg.goal.point[0] * sx, cfg.goal.point[1] * sy)
+    w, (sx, sy, dx) = _hifi_world(cfg, rng)
+    # the goal corner moves with the object
+    goal_point = None if cfg.goal.point is None else (cfg.goal.point[0] * sx + dx, cfg.goal.point[1] * sy)
     x0, x1 = w.x_limits
     gap0 = w.open_gap if w.fingers == 2 else 0.0
     q = np.array([[rng.uniform(x0, x1), cfg.sampling.start_height, gap0]])
@@ -81,7 +86,7 @@ def run_trial(cfg: FiniteConfig, model: POMDP, rng: np.random.Generator,
             return TrialResult(ok, total + (rw.goal if ok else rw.wrong_lift), t + 1, tuple(acts))
         was_limit = limit_bits(w, q)[0].any()
         q = guarded_move(w, q, name, stop_past=cfg.sampling.stop_past_event, rng=rng,
-                         p_miss=e.p_miss, overshoot=e.overshoot)
+                         p_miss=e.p_miss, overshoot=e.overshoot, p_overshoot=e.p_overshoot)
         total += rw.step + (rw.limit if limit_bits(w, q)[0].any() and not (was_limit and name in ("open", "close")) else 0.0)
         if not fixed:
             z = _observe(w, q, rng, e.p_miss, obs_index, w.n_contact_bits)
@@ -98,5 +103,6 @@ def evaluate(cfg: FiniteConfig, model: POMDP, policy: AlphaPolicy, trials: int, 
         ok = sum(r.success for r in res)
         out[label] = {"successes": ok, "runs": trials, "success_rate": ok / trials,
                       "average_reward": float(np.mean([r.reward for r in res])),
-                      "policy": "POMDP" if label == "pomdp" else cfg.evaluation.fixed_policy}
+                      "policy": "POMDP" if label == "pomdp" else cfg.evaluation.fixed_policy,
+                      "seed": seed, "rng": f"numpy default_rng([{seed}, {0 if label == 'pomdp' else 1}])"}
     return out

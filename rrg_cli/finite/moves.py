@@ -69,11 +69,13 @@ def sense(bits: np.ndarray, rng, p_miss: float) -> np.ndarray:
 
 
 def guarded_move(w: World, q: np.ndarray, action: str, stop_past: float = 5e-4,
-                 rng=None, p_miss: float = 0.0, overshoot: float = 0.0, max_events: int = 200) -> np.ndarray:
+                 rng=None, p_miss: float = 0.0, overshoot: float = 0.0, p_overshoot: float = 1.0,
+                 max_events: int = 200) -> np.ndarray:
     """Apply one of up/down/left/right/open/close to each q: (n, 3) → (n, 3).
 
     With ``rng``, contact changes are noticed through noisy sensors (``p_miss``) and the stop
-    past a change is ``stop_past + U(0, overshoot)`` — the higher-fidelity simulation's noise.
+    past a change is ``stop_past + U(0, overshoot)`` with probability ``p_overshoot`` (else
+    ``stop_past``) — the higher-fidelity simulation's noise.
     """
     q = np.array(q, float)
     if action in ("open", "close"):
@@ -102,9 +104,12 @@ def guarded_move(w: World, q: np.ndarray, action: str, stop_past: float = 5e-4,
             break
         idx = np.flatnonzero(active)
         d, blocked, at_lim = _event_distance(w, q[idx], axis, sign, stop_past)
-        if rng is not None and overshoot > 0 and axis == 0:
-            # sideways moves slide past the corner they should stop at by up to `overshoot`
-            d = np.where(blocked | at_lim, d, d + rng.uniform(0, overshoot, len(d)))
+        if rng is not None and overshoot > 0:
+            # a move slides past the contact change it should stop at by up to `overshoot`
+            # (sliding up a side curves round the corner before noticing it lost the side,
+            # §2.5.2; moving sideways off a ledge likewise)
+            slip = rng.uniform(0, overshoot, len(d)) * (rng.random(len(d)) < p_overshoot)
+            d = np.where(blocked | at_lim, d, d + slip)
             # overshooting must not push into an obstacle or past a limit
             d = np.minimum(d, _blocking_limit(w, q[idx], axis, sign))
         moved = d > 1e-9
