@@ -16,6 +16,8 @@ tracking, prunes (cell, point) pairs to the object's bounding box before any SDF
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from ..core import pose
@@ -128,92 +130,209 @@ def _trilinear(flat: np.ndarray, shape, X: np.ndarray, Y: np.ndarray, iz0: np.nd
     return out
 
 
-def penetration_depth(sdf: SDF, cells: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Deepest penetration max(0, −min SDF) of world points into the object at each cell.
+def _window_bounds(values: np.ndarray, xs: np.ndarray, ys: np.ndarray, wx: int, wy: int,
+                   wz: int) -> np.ndarray:
+    """Packed (min, max) of ``values`` over the windows [x, x + wx) × [y, y + wy) × [z, z + wz).
 
-    cells: (m, 3) object poses; points: (p, 3) world points. -> (m,) metres.
+    values: (nx, ny, nz); xs, ys: (a,), (b,) window starts (any ints: indices clip to the grid,
+    as trilinear interpolation clamps at the faces); z runs over 0 .. nz − wz.
+    -> (a, b, nz − wz + 1, 2) float32.
+    """
+    lo = hi = None
+    n = values.shape
+    for dx in range(wx):
+        vx = np.take(values, np.clip(xs + dx, 0, n[0] - 1), axis=0)
+        for dy in range(wy):
+            vxy = np.take(vx, np.clip(ys + dy, 0, n[1] - 1), axis=1)
+            for dz in range(wz):
+                v = vxy[:, :, dz:n[2] - wz + 1 + dz]
+                lo = v if lo is None else np.minimum(lo, v)
+                hi = v if hi is None else np.maximum(hi, v)
+    return np.ascontiguousarray(np.stack([lo, hi], axis=-1), dtype=np.float32)
+
+
+class _SweptTables:
+    """Per-field tables of the swept-path kernel, built once per SDF (a few ms).
+
+    In voxel units a pair's object-frame coordinate is a − b (point minus cell). Splitting
+    both into integer and fixed-point fraction parts, the trilinear cell of the pair starts at
+    ⌊a⌋ − ⌊b⌋ or one voxel below, so the 3 × 3 × 2 samples around u = ⌊a⌋ − ⌊b⌋ contain every
+    sample its value mixes: their min and max bound it, read by one gather at the *separable*
+    index lin(a) − lin(b) (``coarse``). Pairs that survive get the exact trilinear cell and its
+    2 × 2 × 2 min/max (``fine``), and only the pairs whose bounds can still reach the cell's
+    deepest point are interpolated.
+    """
+
+    def __init__(self, sdf: SDF):
+        v = np.asarray(sdf.values, np.float32)
+        n = np.asarray(v.shape)
+        neg = np.argwhere(v < 0)
+        self.empty = len(neg) == 0
+        if self.empty:
+            return
+        # u outside [first negative − 1, last negative + 1] mixes no negative sample
+        self.ulo, self.uhi = neg.min(axis=0)[:2] - 1, neg.max(axis=0)[:2] + 1
+        # pairs are enumerated by rows of ~1/5 of the y range: a row may overhang the range by
+        # up to a row height, so the coarse table carries that many +inf rows on either side
+        self.row = max(1, int(self.uhi[1] - self.ulo[1] + 1) // 5)
+        self.ybase = int(self.ulo[1]) - self.row
+        xs = np.arange(self.ulo[0], self.uhi[0] + 1) - 1
+        ys = np.arange(self.ybase, self.uhi[1] + self.row + 1) - 1
+        coarse = _window_bounds(v, xs, ys, 3, 3, 2)
+        pad = (ys + 1 < self.ulo[1]) | (ys + 1 > self.uhi[1])
+        coarse[:, pad] = np.inf  # min +inf: never a candidate; max +inf: bounds nothing
+        self.cshape = coarse.shape[:3]
+        self.coarse = coarse.view(np.int64).reshape(-1)  # one 8-byte gather per pair
+        fine = _window_bounds(v, np.arange(n[0] - 1), np.arange(n[1] - 1), 2, 2, 2)
+        self.fshape = fine.shape[:3]
+        self.fine = fine.view(np.int64).reshape(-1)
+        self.flat = v.reshape(-1)
+
+
+_TABLES: "weakref.WeakKeyDictionary[SDF, _SweptTables]" = weakref.WeakKeyDictionary()
+
+
+def _tables(sdf: SDF) -> _SweptTables:
+    t = _TABLES.get(sdf)
+    if t is None:
+        t = _TABLES[sdf] = _SweptTables(sdf)
+    return t
+
+
+def _unpack(packed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """int64-viewed (min, max) float32 pairs (n,) -> min (n,), max (n,)."""
+    pair = packed.view(np.float32).reshape(-1, 2)
+    return pair[:, 0], pair[:, 1]
+
+
+def _reaching(lower: np.ndarray, upper: np.ndarray, runs: np.ndarray) -> np.ndarray:
+    """Indices of the pairs that may hold their group's deepest penetration.
+
+    lower, upper: (n,) bounds of each pair's field value, pairs grouped in runs of lengths
+    runs (g,) (zeros allowed). A pair matters only if it may be inside (lower < 0) and no pair
+    of its group is surely deeper (lower ≤ the group's least upper bound).
+    """
+    nz = runs > 0
+    starts = (np.cumsum(runs) - runs)[nz]
+    if len(starts) == 0:
+        return np.zeros(0, np.int64)
+    least = np.repeat(np.minimum.reduceat(upper, starts), runs[nz])
+    return np.flatnonzero((lower < 0) & (lower <= least))
+
+
+def stage_penetration_depth(sdf: SDF, cells: np.ndarray, points: np.ndarray,
+                            stage: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Deepest penetration max(0, −min SDF) of each stage's world points at each cell.
+
+    cells: (m, 3) object poses; points: (p, 3) world points; stage: (p,) int labels (the
+    sub-actions of §3.8.3). -> (labels (k,) sorted, depth (m, k) metres), one pass for all.
 
     Per θ slice the points are rotated once (R(−θ)p) and the cells differ by a translation,
-    so in voxel units object-frame coordinates are a_i − b_j. Both are fixed-point integers:
-    a pair's nearest voxel is an integer subtraction and one gather. Pairs are enumerated
-    only inside the box around the object's negative voxels (x by binary search over the
-    sorted points, y by a mask). The nearest sample bounds the trilinear value within s√3
-    (the field is 1-Lipschitz), so only pairs that can reach a cell's deepest point are
-    interpolated exactly.
+    so in voxel units object-frame coordinates are a_i − b_j, both fixed-point integers
+    (exactly those of the trilinear interpolation below, so the result does not depend on the
+    pruning). Pairs are enumerated only where a point's voxel can mix a negative sample (rows
+    of x-sorted points, two binary searches per (cell, stage, row)); each gets min/max bounds
+    from one gather (see :class:`_SweptTables`), and only pairs whose bounds can reach their
+    (cell, stage)'s deepest point are interpolated exactly.
     """
     cells = np.asarray(cells, float).reshape(-1, 3)
     pts = np.asarray(points, float).reshape(-1, 3)
-    depth = np.zeros(len(cells))
+    lab = np.asarray(stage).reshape(-1)
+    if len(lab) != len(pts):
+        raise ValueError(f"{len(pts)} swept points but {len(lab)} stage labels")
+    labels, sidx = np.unique(lab, return_inverse=True)
+    k, m = len(labels), len(cells)
+    depth = np.zeros(m * k)
+    tab = _tables(sdf)
     lo, hi = sdf.inside_bounds
-    if len(cells) == 0 or len(pts) == 0 or np.any(lo > hi):
-        return depth
-    pts = pts[(pts[:, 2] >= lo[2]) & (pts[:, 2] <= hi[2])]  # planar poses keep z
-    if len(pts) == 0:
-        return depth
-    s, one, half = sdf.spacing, 1 << _FIX, 1 << (_FIX - 1)
-    shape = np.asarray(sdf.shape)
-    flat = sdf.values.reshape(-1)
-    ilo = np.rint((lo - sdf.origin) / s).astype(np.int64)
-    ihi = np.rint((hi - sdf.origin) / s).astype(np.int64)
-    iz = np.rint((pts[:, 2] - sdf.origin[2]) / s).astype(np.int32)
-    # Trilinear weights put at most Σ_c w_c·|c − nearest| ≤ s·(3 + 3√2 + √3)/8 of distance on
-    # the other corners (worst at a cell centre), and the field is 1-Lipschitz: that bounds
-    # |trilinear − nearest sample|.
-    screen = s * (3.0 + 3.0 * np.sqrt(2.0) + np.sqrt(3.0)) / 8.0
+    inz = (pts[:, 2] >= lo[2]) & (pts[:, 2] <= hi[2])  # planar poses keep z
+    if m == 0 or k == 0 or tab.empty or not inz.any():
+        return labels, depth.reshape(m, k)
+    pts, sidx = pts[inz], sidx[inz].astype(np.int64)
+    s, F, one = sdf.spacing, _FIX, 1 << _FIX
+    shape = sdf.shape
     fz = (pts[:, 2] - sdf.origin[2]) / s
     iz0 = np.clip(np.floor(fz).astype(np.int64), 0, shape[2] - 2)
     fz -= iz0
+    (ux0, uy0), (ux1, uy1), H = tab.ulo, tab.uhi, tab.row
+    csy, csx = tab.cshape[2], tab.cshape[1] * tab.cshape[2]
+    fsy, fsx = tab.fshape[2], tab.fshape[1] * tab.fshape[2]
     names, group = _theta_groups(cells[:, 2])
     for g, theta in enumerate(names):
         members = np.flatnonzero(group == g)
         c, sn = np.cos(theta), np.sin(theta)
         rot = np.array([[c, sn], [-sn, c]])  # R(−θ)
-        # int32 halves the memory traffic of the pair arrays (coordinates stay below 2^31 / 2^_FIX voxels)
-        A = (np.rint(((pts[:, :2] @ rot.T) - sdf.origin[:2]) / s * one) + half).astype(np.int32)
-        B = np.rint((cells[members, :2] @ rot.T) / s * one).astype(np.int32)
-        # bucket the points into rows of ~1/8 of the box's y extent, sorted by x within a row:
-        # each (cell, row) is then one contiguous run of x-sorted points (two binary searches)
-        ylo, yhi = B[:, 1] + ilo[1] * one, B[:, 1] + (ihi[1] + 1) * one - 1
-        xlo, xhi = B[:, 0] + ilo[0] * one, B[:, 0] + (ihi[0] + 1) * one - 1
-        height = max(one, ((ihi[1] - ilo[1] + 1) * one) // 8)
-        base = A[:, 1].min()
-        row = (A[:, 1] - base) // height
-        x0 = int(min(A[:, 0].min(), xlo.min()))
-        span = np.int64(max(A[:, 0].max(), xhi.max())) - x0 + 1
-        key = row.astype(np.int64) * span + (A[:, 0] - x0)
+        A = np.rint(((pts[:, :2] @ rot.T) - sdf.origin[:2]) / s * one).astype(np.int64)
+        B = np.rint((cells[members, :2] @ rot.T) / s * one).astype(np.int64)
+        Ah, Bh = A >> F, B >> F
+        # points sorted by (stage, row, x): each (cell, stage, row) is one run of the pairs
+        yb = int(Ah[:, 1].min())
+        row = (Ah[:, 1] - yb) // H
+        nrows = int(row.max()) + 1
+        x0 = int(min(Ah[:, 0].min(), (Bh[:, 0] + ux0).min()))
+        span = int(max(Ah[:, 0].max(), (Bh[:, 0] + ux1).max())) - x0 + 1
+        key = (sidx * nrows + row) * span + (Ah[:, 0] - x0)
         order = np.argsort(key, kind="stable")
         key = key[order]
-        r0 = np.maximum((ylo - base) // height, 0)
-        r1 = np.minimum((yhi - base) // height, row.max())
-        nrow = int((r1 - r0).max()) + 1
-        if nrow <= 0:
+        # separable coarse-table index: lin(a) − lin(b)
+        # int32 pair arrays halve the memory traffic (tables hold far fewer than 2^31 entries)
+        la = ((Ah[:, 0] - ux0) * csx + (Ah[:, 1] - tab.ybase) * csy + iz0)[order].astype(np.int32)
+        lb = (Bh[:, 0] * csx + Bh[:, 1] * csy).astype(np.int32)
+        r0 = (Bh[:, 1] + uy0 - yb) // H
+        r1 = np.minimum((Bh[:, 1] + uy1 - yb) // H, nrows - 1)
+        nr = (uy1 - uy0) // H + 2
+        rows = r0[:, None] + np.arange(nr)[None, :]  # (c, nr)
+        valid = (rows >= 0) & (rows <= r1[:, None])
+        base = (np.arange(k)[None, :, None] * nrows + rows[:, None, :]) * span  # (c, k, nr)
+        qlo = np.where(valid[:, None, :], base + (Bh[:, 0] + ux0 - x0)[:, None, None], 1).reshape(-1)
+        qhi = np.where(valid[:, None, :], base + (Bh[:, 0] + ux1 - x0)[:, None, None], 0).reshape(-1)
+        start = np.searchsorted(key, qlo, side="left")
+        count = np.maximum(np.searchsorted(key, qhi, side="right") - start, 0)
+        total = int(count.sum())
+        if total == 0:
             continue
-        rows = r0.astype(np.int64)[:, None] + np.arange(nrow)[None, :]  # (c, nrow), cell-major
-        valid = rows <= r1[:, None]
-        qlo = np.where(valid, rows * span + (xlo - x0)[:, None], 1).reshape(-1)
-        qhi = np.where(valid, rows * span + (xhi - x0)[:, None], 0).reshape(-1)  # empty if invalid
-        entry, q = _cell_bands(key, qlo, qhi)
-        cj = q // nrow
-        pi = order[entry].astype(np.int32)
-        iy = (A[pi, 1] - B[cj, 1]) >> _FIX
-        keep = (iy >= ilo[1]) & (iy <= ihi[1])
-        pi, cj, iy = pi[keep], cj[keep], iy[keep]
-        if len(pi) == 0:
+        first = (np.cumsum(count) - count - start).astype(np.int32)
+        entry = np.arange(total, dtype=np.int32) - np.repeat(first, count)
+        cq = np.repeat(np.arange(len(members)), k * nr)  # each query's cell
+        lin = la[entry]
+        lin -= np.repeat(lb[cq], count)
+        low, up = _unpack(tab.coarse[lin])
+        # a pair that cannot be inside (min ≥ 0) has max ≥ 0 and so never tightens its
+        # group's least upper bound below 0: the rest of the work runs on the others alone
+        inside = np.flatnonzero(low < 0)
+        if len(inside) == 0:
             continue
-        ix = (A[pi, 0] - B[cj, 0]) >> _FIX
-        near = flat[ix * (shape[1] * shape[2]) + iy * shape[2] + iz[pi]]
-        # per-cell deepest nearest sample; cj is sorted (cell-major)
-        starts = np.flatnonzero(np.r_[True, cj[1:] != cj[:-1]])
-        best = np.minimum.reduceat(near, starts)
-        bound = np.repeat(best, np.diff(np.r_[starts, len(cj)]))
-        cand = np.flatnonzero((near <= bound + 2 * screen) & (near < screen))
+        runs = count.reshape(-1, nr).sum(axis=1)  # pairs per (cell, stage), cell-major
+        bounds = np.cumsum(runs)
+        runs = np.diff(np.searchsorted(inside, bounds), prepend=0)  # inside pairs per group
+        keep = inside[_reaching(low[inside], up[inside], runs)]
+        if len(keep) == 0:
+            continue
+        # exact trilinear cell of the survivors, and its 2 × 2 × 2 bounds
+        gid = np.searchsorted(bounds, keep, side="right")  # (cell, stage) of each
+        pi, cj = order[entry[keep]], gid // k
+        X, Y = A[pi, 0] - B[cj, 0], A[pi, 1] - B[cj, 1]
+        ix = np.clip(X >> F, 0, shape[0] - 2)
+        iy = np.clip(Y >> F, 0, shape[1] - 2)
+        low, up = _unpack(tab.fine[ix * fsx + iy * fsy + iz0[pi]])
+        cand = _reaching(low, up, np.bincount(gid, minlength=len(runs)))
         if len(cand) == 0:
             continue
-        pc, cc = pi[cand], cj[cand]
-        X, Y = A[pc, 0] - half - B[cc, 0], A[pc, 1] - half - B[cc, 1]  # fixed point, floor-able
-        d = -_trilinear(flat, shape, X, Y, iz0[pc], fz[pc])
-        np.maximum.at(depth, members[cc], np.maximum(d, 0.0))
-    return depth
+        pi, gid, X, Y = pi[cand], gid[cand], X[cand], Y[cand]
+        d = -_trilinear(tab.flat, shape, X, Y, iz0[pi], fz[pi])
+        np.maximum.at(depth, members[gid // k] * k + gid % k, d)
+    return labels, np.maximum(depth, 0.0).reshape(m, k)
+
+
+def penetration_depth(sdf: SDF, cells: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Deepest penetration max(0, −min SDF) of world points into the object at each cell.
+
+    cells: (m, 3) object poses; points: (p, 3) world points. -> (m,) metres.
+    (One stage of :func:`stage_penetration_depth`.)
+    """
+    pts = np.asarray(points, float).reshape(-1, 3)
+    depth = stage_penetration_depth(sdf, cells, pts, np.zeros(len(pts), int))[1]
+    return depth[:, 0] if depth.shape[1] else np.zeros(len(depth))
 
 
 def swept_loglik(sdf: SDF, cells: np.ndarray, points: np.ndarray, sigma_p: float) -> np.ndarray:
@@ -265,6 +384,6 @@ def observation_loglik(sdf: SDF, hand: HandModel, cells: np.ndarray, obs: Observ
         if len(stage) != len(points):
             raise ValueError(f"observation has {len(points)} swept points but {len(stage)} swept_stage labels")
         sigma_p = float(hand.config.proprioception_sigma)
-        for st in np.unique(stage):
-            ll += swept_loglik(sdf, cells, points[stage == st], sigma_p)
+        depth = stage_penetration_depth(sdf, cells, points, stage)[1]  # (m, stages), one pass
+        ll += (-0.5 * (depth / sigma_p) ** 2).sum(axis=1)
     return ll
