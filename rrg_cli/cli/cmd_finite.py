@@ -13,11 +13,17 @@ def register(app: typer.Typer) -> None:
     @app.command("build-model")
     def build_model_cmd(config: Path = typer.Option(..., "--config", help="configs/finite/*.yaml"),
                         seed: int = typer.Option(0, "--seed"),
+                        graph: Path = typer.Option(None, "--graph", help="write the policy graph (DOT; PNG too if Graphviz is installed)"),
+                        graph_min_prob: float = typer.Option(0.01, "--graph-min-prob", help="drop branches below this probability"),
                         json: bool = typer.Option(False, "--json")) -> None:
         """Planar abstraction (§2.2) + stochastic model (§2.3.2) + HSVI, cached."""
-        from ..finite.pipeline import build_model
+        from ..finite.pipeline import build_model, write_policy_graph
 
         out = build_model(config, seed)
+        if graph is not None:
+            g = write_policy_graph(config, graph, seed, graph_min_prob)
+            console.print(f"policy graph: {g['nodes']} nodes, {g['edges']} arcs -> {g['dot']}"
+                          + (f" and {g['png']}" if g["png"] else " (no Graphviz 'dot': PNG skipped)"))
         keys = ["abstract_states", "actions", "observations", "alpha_vectors", "lower", "upper",
                 "hsvi_seconds", "artifact"]
         if json:

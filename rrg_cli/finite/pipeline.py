@@ -45,3 +45,11 @@ def load_built(config_path: Path, seed: int = 0):
     key = cache_key("finite", {"config": cfg, "seed": seed, "config_file": file_hash(config_path)})
     model, policy, summary = load_finite(artifact_path("finite", key, cfg.name), key)
     return cfg, model, policy, summary
+
+
+def write_policy_graph(config_path: Path, path: Path, seed: int = 0, min_prob: float = 0.01) -> dict:
+    """The built policy's graph (Figs 2-8, 2-12) as DOT at ``path`` (+ PNG where ``dot`` exists)."""
+    from .graph import policy_graph, write_graph
+
+    cfg, model, policy, _ = load_built(config_path, seed)
+    return write_graph(policy_graph(model, policy, min_prob=min_prob), path, title=cfg.name)

@@ -1,0 +1,84 @@
+"""`rrg build-model` and `rrg solve` through the CLI: JSON keys, caching, graphs, bad .pomdp files."""
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from rrg_cli.cli.app import main
+
+DATA = Path(__file__).parent / "data"
+CONFIGS = Path(__file__).resolve().parents[2] / "configs" / "finite"
+BUILD_KEYS = ["abstract_states", "actions", "observations", "alpha_vectors", "lower", "upper",
+              "hsvi_seconds", "artifact"]
+SOLVE_KEYS = ["states", "actions", "observations", "lower", "upper", "seconds", "alpha_vectors"]
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("RRG_CACHE", str(tmp_path / "cache"))
+
+
+def run(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    out = capsys.readouterr()
+    return exc.value.code, out.out, out.err
+
+
+def quick_config(tmp_path) -> Path:
+    """The stepped block with a 1 s solver budget (the numbers are not the point here)."""
+    cfg = yaml.safe_load((CONFIGS / "stepped_block.yaml").read_text())
+    cfg["solver"] = {"epsilon": 0.01, "timeout": 1.0}
+    path = tmp_path / "stepped_quick.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    return path
+
+
+def test_solve_tiger_json_keys_exactly(capsys):
+    code, out, err = run(["solve", str(DATA / "tiger.pomdp"), "--timeout", "5", "--epsilon", "0.01", "--json"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    assert list(data) == SOLVE_KEYS
+    assert (data["states"], data["actions"], data["observations"]) == (2, 3, 2)
+    assert data["lower"] <= 19.37 + 0.01 and data["upper"] >= 19.37 - 0.01
+    assert data["upper"] - data["lower"] <= 0.01
+
+
+def test_build_model_json_keys_cache_and_graph(tmp_path, capsys):
+    cfg = quick_config(tmp_path)
+    code, out, err = run(["build-model", "--config", str(cfg), "--json"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    assert list(data) == BUILD_KEYS
+    assert data["abstract_states"] == 33 and data["actions"] == 5
+    assert data["lower"] <= data["upper"]
+    assert Path(data["artifact"]).exists() and Path(data["artifact"]).with_suffix(".pomdp").exists()
+    # a second run reuses the artifact; --graph writes the policy graph
+    dot = tmp_path / "g" / "policy.dot"
+    code, out2, err2 = run(["build-model", "--config", str(cfg), "--graph", str(dot)], capsys)
+    assert code == 0 and "up to date" in err2
+    text = dot.read_text()
+    assert text.startswith('digraph "stepped_block"') and "->" in text
+    assert 'n0 [label="down"' in text  # the thesis's policy also starts by moving down (Fig. 2-14)
+
+
+@pytest.mark.parametrize("body, line", [
+    ("discount: 0.9\nstates: 2\nactions: 1\nobservations: 1\nT: 0 identity\nO: 0 : 7 : 0 1\n", 6),
+    ("discount: 0.9\nstates: 2\nactions: 1\nobservations: 1\nfoo: 3\n", 5),
+])
+def test_malformed_pomdp_through_the_cli(tmp_path, capsys, body, line):
+    bad = tmp_path / "bad.pomdp"
+    bad.write_text(body)
+    code, out, err = run(["solve", str(bad), "--json"], capsys)
+    assert code != 0
+    assert "Traceback" not in err and out == ""
+    msg = " ".join(err.split())
+    assert f"line {line}:" in msg and "bad.pomdp" in msg
+    assert msg.count(". ") == 0 and msg.endswith(".")  # one sentence
+
+
+def test_graph_file_must_be_dot(tmp_path, capsys):
+    code, out, err = run(["build-model", "--config", str(quick_config(tmp_path)), "--graph", str(tmp_path / "g.png")], capsys)
+    assert code != 0 and "Traceback" not in err and ".dot" in err
