@@ -172,9 +172,9 @@ class _SweptTables:
             return
         # u outside [first negative − 1, last negative + 1] mixes no negative sample
         self.ulo, self.uhi = neg.min(axis=0)[:2] - 1, neg.max(axis=0)[:2] + 1
-        # pairs are enumerated by rows of ~1/5 of the y range: a row may overhang the range by
+        # pairs are enumerated by rows of 1/_Y_ROWS of the y range: a row may overhang it by
         # up to a row height, so the coarse table carries that many +inf rows on either side
-        self.row = max(1, int(self.uhi[1] - self.ulo[1] + 1) // 5)
+        self.row = max(1, int(self.uhi[1] - self.ulo[1] + 1) // _Y_ROWS)
         self.ybase = int(self.ulo[1]) - self.row
         xs = np.arange(self.ulo[0], self.uhi[0] + 1) - 1
         ys = np.arange(self.ybase, self.uhi[1] + self.row + 1) - 1
@@ -182,11 +182,33 @@ class _SweptTables:
         pad = (ys + 1 < self.ulo[1]) | (ys + 1 > self.uhi[1])
         coarse[:, pad] = np.inf  # min +inf: never a candidate; max +inf: bounds nothing
         self.cshape = coarse.shape[:3]
+        # x-extent (relative to ulo[0]) of the u that may be inside, per band of point z
+        # layers and per window of one row of u_y starting at each table row: a query
+        # (cell, stage, band, row) then only covers where the object is at that height
+        self.band = _Z_BAND
+        nb = -(-self.cshape[2] // self.band)
+        inside = coarse[..., 0] < 0  # (x, y, z)
+        ux = np.arange(self.cshape[0])[:, None, None]
+        first = np.where(inside, ux, self.cshape[0]).min(axis=0)  # (y, z)
+        last = np.where(inside, ux, -1).max(axis=0)
+        zb = np.minimum(np.arange(self.cshape[2]) // self.band, nb - 1)
+        bfirst = np.stack([first[:, zb == b].min(axis=1) for b in range(nb)])  # (nb, y)
+        blast = np.stack([last[:, zb == b].max(axis=1) for b in range(nb)])
+        ext = self.cshape[1] - self.row + 1
+        win = np.lib.stride_tricks.sliding_window_view
+        self.xfirst = np.full((nb, self.cshape[1]), self.cshape[0], np.int64)
+        self.xlast = np.full((nb, self.cshape[1]), -1, np.int64)
+        self.xfirst[:, :ext] = win(bfirst, self.row, axis=1).min(axis=2)
+        self.xlast[:, :ext] = win(blast, self.row, axis=1).max(axis=2)
         self.coarse = coarse.view(np.int64).reshape(-1)  # one 8-byte gather per pair
         fine = _window_bounds(v, np.arange(n[0] - 1), np.arange(n[1] - 1), 2, 2, 2)
         self.fshape = fine.shape[:3]
         self.fine = fine.view(np.int64).reshape(-1)
         self.flat = v.reshape(-1)
+
+
+_Z_BAND = 10  # point z layers per query band
+_Y_ROWS = 2  # query rows across the y range
 
 
 _TABLES: "weakref.WeakKeyDictionary[SDF, _SweptTables]" = weakref.WeakKeyDictionary()
@@ -265,16 +287,19 @@ def stage_penetration_depth(sdf: SDF, cells: np.ndarray, points: np.ndarray,
         A = np.rint(((pts[:, :2] @ rot.T) - sdf.origin[:2]) / s * one).astype(np.int64)
         B = np.rint((cells[members, :2] @ rot.T) / s * one).astype(np.int64)
         Ah, Bh = A >> F, B >> F
-        # points sorted by (stage, row, x): each (cell, stage, row) is one run of the pairs
+        # points sorted by (stage, z band, row, x): each (cell, stage, band, row) is one run
+        # of the pairs, over only the x-extent the object has in that band and row
+        band = iz0 // tab.band
+        combo, crank = np.unique(sidx * tab.xfirst.shape[0] + band, return_inverse=True)
+        cst, cband = combo // tab.xfirst.shape[0], combo % tab.xfirst.shape[0]
         yb = int(Ah[:, 1].min())
         row = (Ah[:, 1] - yb) // H
         nrows = int(row.max()) + 1
         x0 = int(min(Ah[:, 0].min(), (Bh[:, 0] + ux0).min()))
         span = int(max(Ah[:, 0].max(), (Bh[:, 0] + ux1).max())) - x0 + 1
-        key = (sidx * nrows + row) * span + (Ah[:, 0] - x0)
+        key = (crank * nrows + row) * span + (Ah[:, 0] - x0)
         order = np.argsort(key, kind="stable")
         key = key[order]
-        # separable coarse-table index: lin(a) − lin(b)
         # int32 pair arrays halve the memory traffic (tables hold far fewer than 2^31 entries)
         la = ((Ah[:, 0] - ux0) * csx + (Ah[:, 1] - tab.ybase) * csy + iz0)[order].astype(np.int32)
         lb = (Bh[:, 0] * csx + Bh[:, 1] * csy).astype(np.int32)
@@ -283,17 +308,25 @@ def stage_penetration_depth(sdf: SDF, cells: np.ndarray, points: np.ndarray,
         nr = (uy1 - uy0) // H + 2
         rows = r0[:, None] + np.arange(nr)[None, :]  # (c, nr)
         valid = (rows >= 0) & (rows <= r1[:, None])
-        base = (np.arange(k)[None, :, None] * nrows + rows[:, None, :]) * span  # (c, k, nr)
-        qlo = np.where(valid[:, None, :], base + (Bh[:, 0] + ux0 - x0)[:, None, None], 1).reshape(-1)
-        qhi = np.where(valid[:, None, :], base + (Bh[:, 0] + ux1 - x0)[:, None, None], 0).reshape(-1)
-        start = np.searchsorted(key, qlo, side="left")
-        count = np.maximum(np.searchsorted(key, qhi, side="right") - start, 0)
+        # each row's first u_y, as a row of the x-extent tables
+        trow = np.clip(yb + rows * H - Bh[:, 1:2] - tab.ybase, 0, tab.xfirst.shape[1] - 1)
+        xa = tab.xfirst[cband[None, :, None], trow[:, None, :]]  # (c, P, nr)
+        xz = tab.xlast[cband[None, :, None], trow[:, None, :]]
+        ok = valid[:, None, :] & (xa <= xz)
+        base = (np.arange(len(combo))[None, :, None] * nrows + rows[:, None, :]) * span
+        bx = (Bh[:, 0] + ux0 - x0)[:, None, None]
+        live = np.flatnonzero(ok)  # most (band, row) queries are empty: search only the others
+        base = (base + bx).reshape(-1)[live]
+        start = np.zeros(ok.size, np.int64)
+        count = np.zeros(ok.size, np.int64)
+        start[live] = np.searchsorted(key, base + xa.reshape(-1)[live], side="left")
+        count[live] = np.searchsorted(key, base + xz.reshape(-1)[live], side="right") - start[live]
         total = int(count.sum())
         if total == 0:
             continue
         first = (np.cumsum(count) - count - start).astype(np.int32)
         entry = np.arange(total, dtype=np.int32) - np.repeat(first, count)
-        cq = np.repeat(np.arange(len(members)), k * nr)  # each query's cell
+        cq = np.repeat(np.arange(len(members)), len(combo) * nr)  # each query's cell
         lin = la[entry]
         lin -= np.repeat(lb[cq], count)
         low, up = _unpack(tab.coarse[lin])
@@ -302,7 +335,8 @@ def stage_penetration_depth(sdf: SDF, cells: np.ndarray, points: np.ndarray,
         inside = np.flatnonzero(low < 0)
         if len(inside) == 0:
             continue
-        runs = count.reshape(-1, nr).sum(axis=1)  # pairs per (cell, stage), cell-major
+        onehot = (cst[:, None] == np.arange(k)[None, :]).astype(np.int64)  # combo -> stage
+        runs = (count.reshape(len(members), len(combo), nr).sum(axis=2) @ onehot).reshape(-1)
         bounds = np.cumsum(runs)
         runs = np.diff(np.searchsorted(inside, bounds), prepend=0)  # inside pairs per group
         keep = inside[_reaching(low[inside], up[inside], runs)]

@@ -126,3 +126,20 @@ def test_unknown_sensor_is_a_clear_error(sdf, hand):
     obs = Observation(stop_pose=np.eye(4), contacts=(Contact("f9_tip", np.zeros(3), np.array([1.0, 0, 0])),))
     with pytest.raises(ConfigError, match="f9_tip"):
         observation_loglik(sdf, hand, grid(3, 1), obs, swept=False)
+
+
+def test_stage_depths_in_one_pass_match_brute_force_per_stage(sdf):
+    """One pass over labelled points equals each stage's brute-force deepest penetration."""
+    from rrg_cli.wrt.likelihood import stage_penetration_depth
+    rng = np.random.default_rng(5)
+    cells = np.concatenate([grid(7, 5, 0.02, 0.3), rng.uniform([-0.1, -0.1, -3], [0.1, 0.1, 3], (200, 3))])
+    pts = rng.uniform([-0.15, -0.15, -0.02], [0.15, 0.15, 0.14], (300, 3))
+    stage = rng.choice([0, 2, 7], size=300)  # labels need not be contiguous
+    labels, d = stage_penetration_depth(sdf, cells, pts, stage)
+    assert list(labels) == [0, 2, 7] and d.shape == (len(cells), 3)
+    local = pose.apply(pose.inverse(cells)[:, None, :], pts[None])
+    field = query(sdf, local.reshape(-1, 3))[0].reshape(len(cells), -1)
+    for j, lab in enumerate(labels):
+        ref = np.maximum(0.0, -field[:, stage == lab].min(axis=1))
+        assert (ref > 0).mean() > 0.2
+        np.testing.assert_allclose(d[:, j], ref, atol=1e-5)
