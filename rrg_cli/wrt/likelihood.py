@@ -396,17 +396,49 @@ def contact_sigmas(hand: HandModel, sensors) -> tuple[np.ndarray, np.ndarray]:
     return np.sqrt(pos_s[idx] ** 2 + prop**2), np.asarray(nrm_s, float)[idx]
 
 
+def stop_loglik(sdf: SDF, cells: np.ndarray, points: np.ndarray, sigma: float) -> np.ndarray:
+    """The arm stopped at φ without any sensor firing: some unsensed part of the hand touches
+    the object there. log N(min_i |SDF(p_i)|; 0, σ²) (unnormalised) at each cell.
+
+    This is P_contact(φ|w) of §3.8.3 case 2 when no sensor says which hand point touched, so
+    the nearest of all of them stands in. cells: (m, 3); points: (k, 3) world hand points at
+    the stop pose; sigma: proprioception σ. -> (m,). Cells whose object box is more than
+    8 σ from every point skip the field lookup (their term is below −32 either way).
+    """
+    cells = np.asarray(cells, float).reshape(-1, 3)
+    pts = np.asarray(points, float).reshape(-1, 3)
+    out = np.zeros(len(cells))
+    if len(pts) == 0 or len(cells) == 0:
+        return out
+    local = object_frame(cells, pts)  # (m, k, 3)
+    lo, hi = sdf.origin, sdf.upper
+    gap = np.maximum(np.maximum(lo - local, local - hi), 0.0)
+    box_gap = np.sqrt((gap**2).sum(axis=2)).min(axis=1)
+    near = box_gap < 8.0 * sigma
+    d = np.full(len(cells), np.inf)
+    if near.any():
+        dist, _ = query(sdf, local[near].reshape(-1, 3))
+        d[near] = np.abs(dist).reshape(int(near.sum()), len(pts)).min(axis=1)
+    d = np.where(near, d, np.maximum(box_gap, 8.0 * sigma))
+    return -0.5 * (d / float(sigma)) ** 2
+
+
 def observation_loglik(sdf: SDF, hand: HandModel, cells: np.ndarray, obs: Observation,
-                       swept: bool) -> np.ndarray:
+                       swept: bool, stop_points: np.ndarray | None = None) -> np.ndarray:
     """log P(o | w) up to a constant at each cell: contacts plus, if ``swept``, the swept path.
 
     cells: (m, 3) object poses in the world frame of ``obs``. The arm's move and each
     finger's closing are separate sub-actions (§3.8.3): each stage's contacts and swept
     points give their own terms, which add. Planning passes ``swept=False`` (contacts only,
-    §3.8.3 last paragraph); tracking the real belief passes True. -> (m,).
+    §3.8.3 last paragraph); tracking the real belief passes True. ``stop_points`` (k, 3), the
+    hand's points at the stop pose, add :func:`stop_loglik` when the arm stopped early with
+    no sensed contact of its own (an unsensed part of the hand hit the object). -> (m,).
     """
     cells = np.asarray(cells, float).reshape(-1, 3)
     ll = np.zeros(len(cells))
+    arm_sensed = any(c.stage == 0 for c in obs.contacts)
+    if stop_points is not None and not obs.reached_end and not arm_sensed:
+        ll += stop_loglik(sdf, cells, stop_points, float(hand.config.proprioception_sigma))
     if obs.contacts:
         pos = np.array([c.position for c in obs.contacts], float).reshape(-1, 3)
         nrm = np.array([c.normal for c in obs.contacts], float).reshape(-1, 3)

@@ -18,6 +18,7 @@ from ..core.backend import Backend, GraspOutcome
 from ..core.errors import InfeasibleError
 from ..core.object_config import ObjectConfig
 from ..core.observation import Observation
+from ..geometry.hand import hand_points
 from .belief import BeliefGrid
 from .likelihood import observation_loglik
 from .planner import make_planner
@@ -114,7 +115,10 @@ def run_trial(
         exec_s = time.perf_counter() - t1
         t2 = time.perf_counter()
         cells = belief.poses().reshape(-1, 3)
-        ll = observation_loglik(model.sdf, model.hand, cells, obs, swept=True).reshape(belief.shape)
+        local = hand_points(model.hand, wrt.spread, np.full(model.hand.n_fingers, wrt.open_angle))
+        stop_points = local @ obs.stop_pose[:3, :3].T + obs.stop_pose[:3, 3]
+        ll = observation_loglik(model.sdf, model.hand, cells, obs, swept=True,
+                                stop_points=stop_points).reshape(belief.shape)
         cpos, cnrm = _contacts(obs)
         res = update(belief, ll, cpos, cnrm, model.com, params.transition)
         belief = res.belief

@@ -143,3 +143,22 @@ def test_stage_depths_in_one_pass_match_brute_force_per_stage(sdf):
         ref = np.maximum(0.0, -field[:, stage == lab].min(axis=1))
         assert (ref > 0).mean() > 0.2
         np.testing.assert_allclose(d[:, j], ref, atol=1e-5)
+
+
+def test_an_unsensed_stop_favours_poses_where_the_hand_touches_the_object():
+    import trimesh
+
+    from rrg_cli.geometry.sdf import build_sdf
+    from rrg_cli.wrt.likelihood import stop_loglik
+
+    box = trimesh.creation.box([0.10, 0.06, 0.12])
+    box.apply_translation([0, 0, 0.06])
+    sdf = build_sdf(box, 0.004, 0.08)
+    # hand points resting on the box top (z = 0.12) around x = 0.03
+    points = np.array([[0.03, 0.0, 0.121], [0.05, 0.02, 0.13], [0.01, -0.02, 0.14]])
+    cells = np.array([[0.0, 0.0, 0.0], [0.05, 0.0, 0.0], [0.2, 0.0, 0.0], [0.0, 0.0, 0.5]])
+    ll = stop_loglik(sdf, cells, points, 0.005)
+    assert ll[0] > -0.5  # a point is on the top face
+    assert ll[1] > -0.5  # still under the points
+    assert ll[2] < -30  # the object is 10 cm away from every point
+    assert ll[3] > -0.5  # turning about z keeps the top under the points
