@@ -172,3 +172,17 @@ def rodrigues(axis: np.ndarray, angle: float) -> np.ndarray:
     a = np.asarray(axis, dtype=float)
     K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
     return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def frame_along(a, b) -> np.ndarray:
+    """4×4 frame at the midpoint of segment a–b whose z axis points from a to b (a capsule's
+    or cylinder's own frame). a, b: (3,) -> (4, 4)."""
+    a = np.asarray(a, float)
+    b = np.asarray(b, float)
+    z = b - a
+    n = np.linalg.norm(z)
+    z = z / n if n > 1e-12 else np.array([0.0, 0.0, 1.0])
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return se3(np.stack([x, np.cross(z, x), z], axis=1), 0.5 * (a + b))

@@ -17,7 +17,7 @@ import fcl
 import numpy as np
 
 from ..core.object_config import WRTConfig
-from ..core.pose import rpy_matrix, se3
+from ..core.pose import frame_along, rpy_matrix, se3
 from ..core.robot_config import Box, Capsule
 from ..geometry.hand import link_frames
 from .ik import reach_band, wrist_distance
@@ -61,22 +61,11 @@ class Primitive:
     cls: int
 
 
-def _axis_frame(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """4×4 at the midpoint of a–b whose z axis points from a to b."""
-    z = b - a
-    n = np.linalg.norm(z)
-    z = z / n if n > 1e-12 else np.array([0.0, 0.0, 1.0])
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return se3(np.stack([x, np.cross(z, x), z], axis=1), 0.5 * (a + b))
-
-
 def capsule(name: str, frame: int, a, b, radius: float, cls: int) -> Primitive:
     a, b = np.asarray(a, float), np.asarray(b, float)
     length = float(np.linalg.norm(b - a))
     return Primitive(
-        name, frame, _axis_frame(a, b), np.array([radius, radius, 0.5 * length + radius]),
+        name, frame, frame_along(a, b), np.array([radius, radius, 0.5 * length + radius]),
         fcl.Capsule(radius, max(length, 1e-6)), cls,
     )
 

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.object_config import WRTConfig
-from ..core.pose import matrix_rpy, rpy_matrix, se3
+from ..core.pose import frame_along, matrix_rpy, rpy_matrix, se3
 from ..core.robot_config import Box, Capsule
 from ..geometry.hand import HandModel
 from .wam import Robot
@@ -91,16 +91,6 @@ def _box_inertia(m: float, size) -> tuple[float, float, float]:
     return m * (y * y + z * z) / 12.0, m * (x * x + z * z) / 12.0, m * (x * x + y * y) / 12.0
 
 
-def _capsule_frame(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    z = b - a
-    n = np.linalg.norm(z)
-    z = z / n if n > 1e-12 else np.array([0.0, 0.0, 1.0])
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return se3(np.stack([x, np.cross(z, x), z], axis=1), 0.5 * (a + b))
-
-
 def _dh_constant(robot: Robot, i: int) -> np.ndarray:
     """C_i = Tz(d)·Tx(a)·Rx(α) of DH row i (0-based). -> (4, 4)."""
     dh = robot.dh
@@ -115,7 +105,7 @@ def _arm_link(robot: Robot, name: str, dh_index: int, offset: np.ndarray, mass: 
     for c in prims:
         if isinstance(c, Capsule):
             a, b = np.asarray(c.a, float), np.asarray(c.b, float)
-            F = offset @ _capsule_frame(a, b)
+            F = offset @ frame_along(a, b)
             length = float(np.linalg.norm(b - a))
             if length > 1e-9:
                 _shape(link, F, "cylinder", {"radius": f"{c.radius:.9g}", "length": f"{length:.9g}"}, "0.8 0.8 0.8 1")
