@@ -86,7 +86,6 @@ SWEPT_STEP = 0.01  # m between swept samples
 FRAME_EVERY = 16  # simulated steps between recorded GIF frames (15 fps of simulated time)
 GIF_SIZE = (320, 240)
 
-OPEN_MIN = -1.0  # rad, the widest WRT open_angle the schema allows
 VHACD = {"resolution": 200000, "concavity": 0.0025, "maxNumVerticesPerCH": 64, "minVolumePerCH": 1e-5}
 
 
@@ -298,13 +297,6 @@ class PyBulletBackend:
         self.finger_links = [[l for l, (k, _) in self.link_part.items() if k == f] for f in range(F)]
         for j in range(s.getNumJoints(self.body)):
             s.changeDynamics(self.body, j, lateralFriction=1.0)
-        # WRTs may open the fingers past straight (open_angle ≥ -1, object_config.py) so the
-        # curled tips clear wide parts; the URDF's proximal range starts at 0
-        L = self.hand.config.links
-        for jp, jd in zip(self.prox_joint, self.dist_joint):
-            s.changeDynamics(self.body, jp, jointLowerLimit=OPEN_MIN, jointUpperLimit=L.max_angle)
-            s.changeDynamics(self.body, jd, jointLowerLimit=L.distal_offset + L.coupling * OPEN_MIN,
-                             jointUpperLimit=L.distal_offset + L.coupling * L.max_angle)
         # sensor index per (finger, link part, region): the hand model's names
         names_ = self.hand.sensor_names
         self.sensor_of = {"palm": names_.index("palm_pad")}

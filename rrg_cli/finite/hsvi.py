@@ -307,8 +307,6 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
             lower.prune(np.vstack([np.asarray(trail[-2000:]), upper.points()]))
         return ev
 
-    eye = np.eye(S)
-
     def corner_sweep():
         """Upper backups at every corner e_s, all at once: keeps c tight as the points improve."""
         P = T.transpose(1, 0, 2)[:, :, None, :] * bk.Ot[None]  # (S, A, Z, S')

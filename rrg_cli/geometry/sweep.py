@@ -344,7 +344,6 @@ def _close_fingers(scene, hand, spread, open_angle, cells, stop_pose, contact_po
                    contact_pos, contact_nrm, finger_angle, point_finger):
     """Close each finger from ``open_angle`` in chords until it touches (§3.8.3: each finger is
     its own sub-action, with the palm held at the stop pose)."""
-    m = len(cells)
     q_max = hand.config.links.max_angle
     n_steps = max(1, int(np.ceil((q_max - open_angle) / FINGER_STEP)))
     qs = np.linspace(open_angle, q_max, n_steps + 1)

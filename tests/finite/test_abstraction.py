@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rrg_cli.core.configio import project_root
+
 from rrg_cli.finite.abstraction import is_uniform, sample_clusters, split_regions
 from rrg_cli.finite.config import load_finite_config
 from rrg_cli.finite.moves import guarded_move

@@ -4,11 +4,10 @@ import numpy as np
 import pytest
 import trimesh
 
-from rrg_cli.core import pose
 from rrg_cli.core.hand_config import load_hand
 from rrg_cli.core.pose import rpy_matrix, se3
 from rrg_cli.geometry import sweep
-from rrg_cli.geometry.hand import finger_points, hand_model, hand_points
+from rrg_cli.geometry.hand import hand_model, hand_points
 
 TOP_DOWN = rpy_matrix([np.pi, 0.0, 0.0])  # palm +z along world -z, thumb towards world -y
 
