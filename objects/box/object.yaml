@@ -1,6 +1,6 @@
 # Tall cardboard box standing on end (5 x 8 x 21 cm).
 name: box
-description: tall box standing upright; goal = side grasp across its 8 cm width
+description: tall box standing upright; goal = top-down grasp across its 5 cm thickness
 mesh:
   recipe: {kind: box, size: [0.05, 0.08, 0.21]}
 mass: 0.3
@@ -10,18 +10,21 @@ goal:                          # Fig. 4-5
   x_tol: 0.015
   y_tol: 0.015
   theta_tol: 0.1
-  contacts:
-    - {sensors: [f3_prox_pad, f3_dist_pad, f3_tip], near: [0, 0.04, 0.1], radius: 0.04}
-    - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [0, -0.04, 0.075], radius: 0.04}
-    - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0, -0.04, 0.125], radius: 0.04}
+  contacts:                    # F3 on the +x face, F1 and F2 side by side on the -x face
+    - {sensors: [f3_prox_pad, f3_dist_pad, f3_tip], near: [0.025, 0, 0.15], radius: 0.05}
+    - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [-0.025, 0.025, 0.15], radius: 0.05}
+    - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [-0.025, -0.025, 0.15], radius: 0.05}
 wrts:
-  # Side grasp from behind (rpy 0, π/2, 0): F3 on the +y face, F1/F2 on the -y face.
+  # Top-down over the box's top (yaw π/2: F3 on the +x face, F1/F2 on the -x face): the
+  # fingers straddle the 5 cm thickness with 1.5 cm to spare on each side (across the 8 cm
+  # width the BarrettHand's 8 cm knuckle gap leaves none). Like the box of §3.9 it pins x and
+  # θ but says little about y along the 8 cm face.
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.053, 0, 0.33], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.053, 0, 0.1], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.033, 0, 0.1], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [0.0, 0, 0.45], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [0.0, 0, 0.32], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [0.0, 0, 0.22], rpy: [3.1416, 0.0, 1.5708]}
     spread: 0.0
     close: true
     open_angle: -0.3

@@ -384,10 +384,10 @@ class PyBulletBackend:
             if k >= 0:
                 on_object[k] = True
         if wrt.close:
-            for k in range(F):
-                if on_object[k]:
-                    continue  # it made the arm's contact and stays pressed there
-                qs, ftouch = self._close_finger(k)
+            # fingers that made the arm's contact stay pressed there; the others close together
+            # (one at a time, the first finger shoves the object before the others arrive)
+            closed = self._close_fingers([k for k in range(F) if not on_object[k]])
+            for k, (qs, ftouch) in closed.items():
                 on_object[k] = bool(ftouch)
                 if len(qs) > 1:
                     q = np.asarray(qs)[np.unique(np.linspace(0, len(qs) - 1, max(2, int(np.ceil(
@@ -689,29 +689,35 @@ class PyBulletBackend:
         visited.append(self._arm_q())
         return False, visited, []
 
-    def _close_finger(self, k: int) -> tuple[list[float], list[_Touch]]:
-        """Close finger k at CLOSE_SPEED until one of its sensors touches or it reaches its limit.
-        -> (proximal angles visited, touches at the stop)."""
+    def _close_fingers(self, fingers: list[int]) -> dict[int, tuple[list[float], list[_Touch]]]:
+        """Close ``fingers`` together at CLOSE_SPEED; each stops at its own first sensed touch,
+        its limit, or a stall (an unsensed touch blocks the motor). Each finger is still its own
+        sub-action for the observation (§3.8.3). -> {k: (proximal angles visited, touches)}."""
         q_max = self.hand.config.links.max_angle
-        q = float(self._finger_angles()[k])
-        visited = [q]
-        links = set(self.finger_links[k])
-        target = q
-        for _ in range(int(np.ceil((q_max - q) / (CLOSE_SPEED * DT))) + 60):
-            target = min(q_max, target + CLOSE_SPEED * DT)
-            self._finger_targets(k, target)
+        angles = self._finger_angles()
+        target = {k: float(angles[k]) for k in fingers}
+        visited = {k: [float(angles[k])] for k in fingers}
+        done: dict[int, list[_Touch]] = {}
+        links = {k: set(self.finger_links[k]) for k in fingers}
+        n = int(np.ceil(max([q_max - target[k] for k in fingers], default=0.0) / (CLOSE_SPEED * DT))) + 60
+        for _ in range(n):
+            moving = [k for k in fingers if k not in done]
+            if not moving:
+                break
+            for k in moving:
+                target[k] = min(q_max, target[k] + CLOSE_SPEED * DT)
+                self._finger_targets(k, target[k])
             self._step()
-            now = float(self._finger_angles()[k])
-            visited.append(now)
-            touches = [t for t in self._touches(links) if t.sensor >= 0]
-            if touches:
-                self._finger_targets(k, now)
-                return visited, touches
-            if target >= q_max and abs(now - q_max) < 0.01:
-                break
-            if target - now > 0.3:  # blocked by an unsensed touch: the motor stalls
-                break
-        return visited, []
+            now = self._finger_angles()
+            for k in moving:
+                visited[k].append(float(now[k]))
+                touches = [t for t in self._touches(links[k]) if t.sensor >= 0]
+                if touches:
+                    self._finger_targets(k, float(now[k]))
+                    done[k] = touches
+                elif (target[k] >= q_max and abs(now[k] - q_max) < 0.01) or target[k] - now[k] > 0.3:
+                    done[k] = []
+        return {k: (visited[k], done.get(k, [])) for k in fingers}
 
     def _squeeze(self) -> None:
         """Drive every finger a little past where it stopped, at full force (a firm grip)."""
