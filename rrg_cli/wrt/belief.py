@@ -294,7 +294,7 @@ class BeliefGrid:
         # rather than fmin's 0.025 % one, which needs ~2.5× the evaluations to reach the peak
         simplex = np.vstack([np.zeros(3), 0.3 * np.eye(3)])
         u = minimize(neg_smoothed, np.zeros(3), method="Nelder-Mead",
-                     options={"initial_simplex": simplex, "xatol": 1e-4, "fatol": 1e-10}).x
+                     options={"initial_simplex": simplex, "xatol": 1e-3, "fatol": 1e-8}).x
         pose = self.poses()[tuple(best)] + u * self.spacing
         pose[2] = wrap_angle(pose[2])
         return pose

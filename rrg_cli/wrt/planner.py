@@ -31,15 +31,17 @@ def default_robot() -> Robot:
 
 
 class FeasibilityCache:
-    """F_τ(e) memoised on e rounded to 5 mm / 0.02 rad: the search asks the same e repeatedly."""
+    """F_τ(e) memoised on e rounded to ``resolution`` (5 mm / 0.02 rad by default): the search
+    asks the same e repeatedly."""
 
-    def __init__(self, robot: Robot):
+    def __init__(self, robot: Robot, resolution=(0.005, 0.005, 0.02)):
         self.robot = robot
+        self.resolution = np.asarray(resolution, float)
         self._memo: dict = {}
         self.calls = 0
 
     def __call__(self, wrt: WRTConfig, e: np.ndarray) -> bool:
-        key = (wrt.name, *np.round(np.asarray(e, float) / (0.005, 0.005, 0.02)).astype(int).tolist())
+        key = (wrt.name, *np.round(np.asarray(e, float) / self.resolution).astype(int).tolist())
         if key not in self._memo:
             self.calls += 1
             self._memo[key] = bool(robot_feasible(self.robot, wrt, e).ok)
@@ -57,6 +59,9 @@ def planning_model(cfg: ObjectConfig, level: str = "high", params: PlannerConfig
         omegas=load_omegas(cfg, level),
         params=params or load_planner(),
         feasible=FeasibilityCache(robot or default_robot()),
+        # leaf values only ask whether a goal WRT could run near a predicted estimate:
+        # 2 cm / 0.1 rad (one grid cell) is fine enough and saves most IK solves
+        leaf_feasible=FeasibilityCache(robot or default_robot(), (0.02, 0.02, 0.1)),
     )
 
 

@@ -32,6 +32,7 @@ from .likelihood import contact_loglik
 from .transition import reorient, transition_mass
 
 Feasible = Callable[[WRTConfig, np.ndarray], bool]
+LIVE = 1e-12  # cells below this fraction of the peak mass carry nothing worth scoring
 
 
 @dataclass
@@ -44,6 +45,7 @@ class PlanningModel:
     omegas: dict[str, OmegaArtifact]
     params: PlannerConfig
     feasible: Feasible
+    leaf_feasible: Feasible | None = None  # a coarser F_τ for leaf values (default: ``feasible``)
     goal_masks: dict[str, np.ndarray] = field(default_factory=dict)
     _loglik_cache: dict = field(default_factory=dict)
 
@@ -56,9 +58,23 @@ class PlanningModel:
     def com(self) -> np.ndarray:
         return np.asarray(self.object.com if self.object.com is not None else (0.0, 0.0, 0.0), float)
 
-    def cell_loglik(self, wrt: str, cell: int) -> np.ndarray:
-        """Contact-only log-likelihood over the stored grid of the observation at ``cell``."""
+    def cell_loglik(self, wrt: str, cell: int, support: np.ndarray | None = None) -> np.ndarray:
+        """Contact-only log-likelihood over the stored grid of the observation at ``cell``.
+
+        With ``support`` (a mask of the grid), a grid that is not stored or cached yet is only
+        evaluated there (−inf elsewhere): deep in the tree the belief is narrow, and cells
+        without mass cannot change the posterior.
+        """
         key = (wrt, int(cell))
+        art = self.omegas[wrt]
+        stored = np.flatnonzero(art.clusters.canonical == cell)
+        if key not in self._loglik_cache and not len(stored) and support is not None \
+                and support.sum() < 0.5 * support.size:
+            p, n, ps, ns = canonical_contacts(art.table, self.hand, int(cell))
+            ll = np.full(art.table.n_cells, -np.inf)
+            sel = support.ravel()
+            ll[sel] = contact_loglik(self.sdf, art.table.cells[sel], p, n, ps, ns) if len(p) else 0.0
+            return ll.reshape(art.table.grid.shape)
         if key not in self._loglik_cache:
             art = self.omegas[wrt]
             clusters = art.clusters
@@ -79,9 +95,10 @@ class PlanningModel:
         the world, where feasibility is judged. P_b(G) itself depends only on e⁻¹·w.
         """
         e_world = e if to_world is None else pose.compose(to_world, e)
+        feasible = self.feasible if to_world is None or self.leaf_feasible is None else self.leaf_feasible
         best = 0.0
         for name, mask in self.goal_masks.items():
-            if self.feasible(self.object.wrt(name), e_world):
+            if feasible(self.object.wrt(name), e_world):
                 best = max(best, p_goal(belief, e, self.omegas[name].table, mask))
         return best
 
@@ -142,8 +159,8 @@ class ForwardSearch:
         cpos = pose.apply(table.e0, table.reported_pos[br.canonical_cell][sel].astype(float))
         cnrm = pose.rotate(table.e0, table.reported_nrm[br.canonical_cell][sel].astype(float))
         mass = transition_mass(shifted, cpos, cnrm, self.model.com, self.model.params.transition)
-        ll = self.model.cell_loglik(wrt.name, br.canonical_cell)
-        w = mass * np.exp(ll - ll.max())
+        ll = self.model.cell_loglik(wrt.name, br.canonical_cell, support=mass > LIVE * mass.max())
+        w = np.where(np.isfinite(ll), mass * np.exp(ll - ll.max()), 0.0)
         post = shifted.with_probs(w if w.sum() > 0 else mass)
         if wrt.kind == "reorient":
             post = reorient(post, wrt.rotation, self.model.params.transition, self.model.com)

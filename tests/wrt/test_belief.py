@@ -41,7 +41,8 @@ def test_smoothed_mls_beats_best_cell_on_fig_3_2_shapes(name):
     err_mls, err_best = abs(mls[0] / 0.01 - truth), abs(best - truth)
     assert err_best > 0.25  # the shapes put the peak well off the grid
     assert err_mls < 0.5 * err_best, (name, err_mls, err_best)
-    assert mls[1] == pytest.approx(0.0, abs=1e-6) and mls[2] == pytest.approx(0.0, abs=1e-5)
+    # the optimiser stops within 1e-3 cells of the peak (1e-5 m, 1e-4 rad here)
+    assert mls[1] == pytest.approx(0.0, abs=2e-5) and mls[2] == pytest.approx(0.0, abs=2e-4)
 
 
 def test_mls_narrow_peak_between_cells_in_3d():
