@@ -106,6 +106,10 @@ def run_trial(
     def act(wrt, e, info, plan_s):
         """Execute ``wrt`` at ``e``, update the belief; returns False if it could not run."""
         nonlocal belief, last, outcome
+        if not model.feasible(wrt, e):  # F_τ(e) (§3.8.2), for every backend alike
+            outcome = GraspOutcome(False, "infeasible", details={"reason": f"WRT '{wrt.name}' is infeasible at the MLS",
+                                                                  "wrt": wrt.name, "mls": np.asarray(e).tolist()})
+            return False
         t1 = time.perf_counter()
         try:
             obs = backend.execute(wrt, e)
