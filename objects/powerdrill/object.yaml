@@ -30,51 +30,60 @@ goal:                          # Fig. 4-5: 1 cm, 1 cm, 0.1 rad, contacts require
     - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0.0, -0.02, 0.16], radius: 0.04}
 wrts:
   # Power grasp from behind: palm +z along +x (rpy 0, π/2, 0: thumb +y), handle 3 cm in front
-  # of the palm face. Starts 12 cm above the drill (outside the 95 % region, App. B.1.1; the
-  # WAM cannot face its palm along +x much further back), drops just behind the motor's rear
-  # face with the fingers opened round the motor body, then moves 2 cm in and closes.
+  # of the palm face. Starts 12 cm above the drill (outside the 95 % region, App. B.1.1), drops
+  # 2 cm behind the motor's rear face with the fingers opened round the motor body, then moves
+  # 3 cm in and closes. The 2 cm clearance keeps the goal region's x = -1 cm cells reachable:
+  # with 1 cm the palm lands on the motor's rear face there and Fig. 4-5's ±1 cm is lopsided.
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.05, 0.0, 0.375], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.05, 0.0, 0.135], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.06, 0.0, 0.375], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.06, 0.0, 0.135], rpy: [0.0, 1.5708, 0.0]}
       - {xyz: [-0.03, 0.0, 0.135], rpy: [0.0, 1.5708, 0.0]}
     spread: 0.0
     close: true
     open_angle: -0.3           # fingers opened out so the 4 cm handle enters between the tips
-  # Onto the front of the motor and the chuck from above-behind (yaw π/2: F3 over the chuck, F1/F2
-  # over the motor body, spread wide), the palm pitched 40° from vertical towards +x (rpy 2.4416,
-  # 0, π/2): straight down that far forward is out of the WAM's reach. The fingers land on the
-  # motor's round sides and the chuck: informative in x, y and θ, but it misses the drill about
-  # half the time under high uncertainty (§4.2.1).
+  # Both info grasps come down over the motor body with the fingers opened out (open_angle -0.5:
+  # a 16 cm mouth) and end with the fingertips level with the motor axis (z = 0.228), so that
+  # closing puts the three Nano17 tips (σ 0.5 cm) on the motor's two sides at points spread
+  # along it: their offsets along the motor fix θ about the handle, their sides fix y. The palm
+  # leans forward (+x) from vertical so that the wrist stays within the WAM's reach.
+  # info1: aimed 10 cm ahead of the handle, yawed 45° and leaning 20° (rpy -2.8973, 0.2519,
+  # -2.3562): F3 lands on the +y side at x ≈ 0.06, F1 and F2 on the -y side at x ≈ 0.10 and
+  # 0.16, tips ~10 cm apart along the motor. The most informative about θ (and y), but this far
+  # from the handle it often misses the drill under high uncertainty (§4.2.1).
   - name: info1
     kind: info
     waypoints:
-      - {xyz: [-0.0475, 0.0, 0.4189], rpy: [2.4416, 0.0, 1.5708]}
-      - {xyz: [0.0427, 0.0, 0.3118], rpy: [2.4416, 0.0, 1.5708]}
-      - {xyz: [0.0878, 0.0, 0.2582], rpy: [2.4416, 0.0, 1.5708]}
-    spread: 1.2
+      - {xyz: [0.0196, 0.0, 0.4488], rpy: [-2.8973, 0.2519, -2.3562]}
+      - {xyz: [0.0436, 0.0, 0.383], rpy: [-2.8973, 0.2519, -2.3562]}
+      - {xyz: [0.0607, 0.0, 0.3361], rpy: [-2.8973, 0.2519, -2.3562]}
+    spread: 0.0
     close: true
-  # Top-down across the rear of the motor body above the handle, fingers closing along x:
-  # F1/F2 come down behind the motor's rear face, F3 on its top. Localises x and θ and rarely
-  # misses, so it funnels for info1 (§4.2.1).
+    open_angle: -0.5
+  # info2: across the motor just ahead of the handle, the F1-F2 axis along the motor, leaning
+  # 35° (rpy π, 0.6109, π): at spread 0 F1 and F2 close side by side onto the -y side (x ≈ 0.03
+  # and 0.07), F3 onto the +y side. Near the handle axis it rarely misses, and it localises y
+  # and θ well enough for info1 to land: it funnels for info1 (§4.2.1).
   - name: info2
     kind: info
     waypoints:
-      - {xyz: [-0.045, 0.0, 0.42], rpy: [3.1416, 0.0, 1.5708]}
-      - {xyz: [-0.045, 0.0, 0.36], rpy: [3.1416, 0.0, 1.5708]}
-      - {xyz: [-0.045, 0.0, 0.30], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [-0.0848, 0.0, 0.4205], rpy: [3.1416, 0.6109, 3.1416]}
+      - {xyz: [-0.0446, 0.0, 0.3632], rpy: [3.1416, 0.6109, 3.1416]}
+      - {xyz: [-0.016, 0.0, 0.3222], rpy: [3.1416, 0.6109, 3.1416]}
     spread: 0.0
     close: true
+    open_angle: -0.5
   - name: info2_reorient
     kind: reorient
     rotation: 0.5
     waypoints:
-      - {xyz: [-0.045, 0.0, 0.42], rpy: [3.1416, 0.0, 1.5708]}
-      - {xyz: [-0.045, 0.0, 0.36], rpy: [3.1416, 0.0, 1.5708]}
-      - {xyz: [-0.045, 0.0, 0.30], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [-0.0848, 0.0, 0.4205], rpy: [3.1416, 0.6109, 3.1416]}
+      - {xyz: [-0.0446, 0.0, 0.3632], rpy: [3.1416, 0.6109, 3.1416]}
+      - {xyz: [-0.016, 0.0, 0.3222], rpy: [3.1416, 0.6109, 3.1416]}
     spread: 0.0
     close: true
+    open_angle: -0.5
   # Sweep along -y across the ±12 cm region at battery height (§3.10.4): palm leading, pitched 45°
   # down (rpy 3π/4, 0, 0) so the wrist rides above and behind the palm and both ends stay in
   # reach; fingers held closed. Starts above the +y end, clear of the 95 % region.
