@@ -422,20 +422,23 @@ class PyBulletBackend:
         before = self._touching_fingers()
         tilt_before = self.max_tilt  # a grasped object may swing in the hand while lifted
         self._squeeze()
-        P0 = self._palm_matrix()
-        lifted = self._cartesian(P0, self._shifted(P0, [0, 0, LIFT]))
-        for _ in range(120):  # half a second for a slipping object to show it
-            self._step()
+        # the grasp is judged where it was made (a rim pinch may let the object swing once
+        # lifted); being held is judged after the lift
         W = self._object_matrix()
-        P = self._palm_matrix()
+        P0 = self._palm_matrix()
         nominal = se3(rpy_matrix(wrt.waypoints[-1].rpy), wrt.waypoints[-1].xyz)
-        e_eff = planar(P @ np.linalg.inv(nominal))  # the estimate at which the palm sits nominally
+        e_eff = planar(P0 @ np.linalg.inv(nominal))  # the estimate at which the palm sits nominally
         rel = pose.rel(e_eff, planar(W))
         touches = self._touches()
         sensed = [t for t in touches if t.sensor >= 0]
         names_ = [self.hand.sensor_names[t.sensor] for t in sensed]
         Winv = np.linalg.inv(W)
         obj_pos = np.array([Winv[:3, :3] @ t.position + Winv[:3, 3] for t in sensed]).reshape(-1, 3)
+        lifted = self._cartesian(P0, self._shifted(P0, [0, 0, LIFT]))
+        for _ in range(120):  # half a second for a slipping object to show it
+            self._step()
+        W = self._object_matrix()
+        touches = self._touches()
         height = W[2, 3] - self.table_top
         held = bool(touches) and height > 0.5 * LIFT and len({self.link_part.get(t.link, (-1, 0))[0] for t in touches}) >= 2
         inside = bool(within_goal_tolerance(goal, rel))
