@@ -30,14 +30,17 @@ def belief_pictures(result, goal, out_dir: Path) -> list[Path]:
             continue
         fig, ax = plt.subplots(figsize=(4.2, 4.0), dpi=90)
         img = np.asarray(step.belief_xy).T
-        ax.imshow(img, origin="lower", extent=extent, cmap="hot", interpolation="nearest")
+        # √p: a linear scale shows only the peak, the spread the next action must cover vanishes
+        ax.imshow(np.sqrt(img / max(img.max(), 1e-300)), origin="lower", extent=extent, cmap="hot",
+                  interpolation="nearest")
         mean = np.asarray(step.mean)
         ax.plot(*result.true_pose[:2], "c+", ms=12, mew=2, label="true pose")
         ax.plot(*mean[:2], "bx", ms=8, mew=2, label="belief mean")
         e = np.asarray(step.e)
         ax.add_patch(Rectangle((e[0] - goal.x_tol, e[1] - goal.y_tol), 2 * goal.x_tol, 2 * goal.y_tol,
                                fill=False, ec="lime", lw=1.5, label="goal region at e"))
-        ax.set_title(f"{result.object} step {step.index}: {step.wrt}\nP(G)={step.p_goal:.2f}  H={step.entropy:.2f}",
+        ax.set_title(f"{result.object} step {step.index}: {step.wrt}\n"
+                     f"belief after it (√p, summed over θ)  P(G)={step.p_goal:.2f}",
                      fontsize=9)
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
