@@ -25,6 +25,8 @@ from embreex.mesh_construction import TriangleMesh
 from ..core.pose import axis_angle, rodrigues, rpy_matrix, se3
 from .hand import HandModel, finger_points, hand_points
 
+# Part of every Ω cache key: bump it whenever a change here changes what simulate() returns.
+SIMULATION_VERSION = 1
 ROTATION_STEP = 0.15  # rad per chord when the palm turns (points ≤ 0.2 m out: ≤ 0.6 mm sagitta)
 FINGER_STEP = 0.15  # rad per chord while a finger closes (tip sagitta ≈ 0.4 mm)
 

@@ -69,9 +69,13 @@ def omega_inputs(model: ObjectModel, wrt: WRTConfig, level: str, clustering: Clu
         "grid": preset.grid.model_dump(mode="json"),
         "sigma": list(preset.sigma),
         "hand": model.hand_config.model_dump(mode="json", exclude={"path"}),
+        # the point layout itself (code, not config): a change to it must invalidate Ω
+        "hand_points": [model.hand.palm_points.round(9).tolist(), model.hand.palm_sensor.tolist(),
+                        [[vars(p) for p in specs] for specs in model.hand.finger_specs]],
         "clustering": clustering.model_dump(mode="json"),
         "sdf": {"spacing": DEFAULT_SPACING, "margin": DEFAULT_MARGIN},
-        "simulation": {"rotation_step": sweep.ROTATION_STEP, "finger_step": sweep.FINGER_STEP},
+        "simulation": {"rotation_step": sweep.ROTATION_STEP, "finger_step": sweep.FINGER_STEP,
+                       "version": sweep.SIMULATION_VERSION},
     }
 
 

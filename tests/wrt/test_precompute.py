@@ -114,3 +114,19 @@ def test_cli_json_output_has_the_issue_keys(box_dir, capsys):
     assert set(out) == {"object", "uncertainty", "artifacts"}
     assert set(out["artifacts"][0]) == {"wrt", "kind", "path", "cached", "cells", "clusters_initial",
                                         "clusters_pruned", "clusters_final", "seconds"}
+
+
+def test_the_hand_point_layout_is_part_of_the_key(box_dir):
+    import rrg_cli.geometry.hand as hand_mod
+
+    cfg = load_object(box_dir)
+    model = object_model(cfg)
+    clustering = load_planner().clustering
+    before = omega_location(model, cfg.wrts[0], "high", clustering)[1]
+    moved = hand_mod.PointSpec(0, 1, 0.3, 0.0, 1, 1)
+    specs = (model.hand.finger_specs[0][:-1] + (moved,),) + model.hand.finger_specs[1:]
+    import dataclasses
+
+    fields = {f.name: getattr(model.hand, f.name) for f in dataclasses.fields(model.hand)}
+    moved_model = dataclasses.replace(model, hand=hand_mod.HandModel(**{**fields, "finger_specs": specs}))
+    assert omega_location(moved_model, cfg.wrts[0], "high", clustering)[1] != before
