@@ -42,7 +42,7 @@ wrts:
       - {xyz: [-0.03, 0.0, 0.135], rpy: [0.0, 1.5708, 0.0]}
     spread: 0.0
     close: true
-    open_angle: -0.3           # fingers opened out so the 4 cm handle enters between the tips
+    open_angle: -0.5           # fingers opened out so the 4 cm handle enters between the tips
   # Both info grasps come down over the motor body with the fingers opened out (open_angle -0.5:
   # a 16 cm mouth) and end with the fingertips level with the motor axis (z = 0.228), so that
   # closing puts the three Nano17 tips (σ 0.5 cm) on the motor's two sides at points spread

@@ -421,19 +421,24 @@ class PyBulletBackend:
                 return GraspOutcome(False, "infeasible", details={"reason": str(exc)})
         before = self._touching_fingers()
         tilt_before = self.max_tilt  # a grasped object may swing in the hand while lifted
-        self._squeeze()
-        # the grasp is judged where it was made (a rim pinch may let the object swing once
-        # lifted); being held is judged after the lift
+        # the grasp is judged as the fingers closed it (squeezing a round handle can twist the
+        # object, a rim pinch can swing once lifted); being held is judged after the lift
         W = self._object_matrix()
         P0 = self._palm_matrix()
         nominal = se3(rpy_matrix(wrt.waypoints[-1].rpy), wrt.waypoints[-1].xyz)
         e_eff = planar(P0 @ np.linalg.inv(nominal))  # the estimate at which the palm sits nominally
         rel = pose.rel(e_eff, planar(W))
-        touches = self._touches()
-        sensed = [t for t in touches if t.sensor >= 0]
+        # the required contacts may be made as the fingers close or as they grip firmly
+        sensed, frames = [], []
+        for moment in ("closed", "gripped"):
+            if moment == "gripped":
+                self._squeeze()
+            touch = [t for t in self._touches() if t.sensor >= 0]
+            sensed += touch
+            frames += [np.linalg.inv(self._object_matrix())] * len(touch)
         names_ = [self.hand.sensor_names[t.sensor] for t in sensed]
-        Winv = np.linalg.inv(W)
-        obj_pos = np.array([Winv[:3, :3] @ t.position + Winv[:3, 3] for t in sensed]).reshape(-1, 3)
+        obj_pos = np.array([Wi[:3, :3] @ t.position + Wi[:3, 3] for t, Wi in zip(sensed, frames)]).reshape(-1, 3)
+        P0 = self._palm_matrix()
         lifted = self._cartesian(P0, self._shifted(P0, [0, 0, LIFT]))
         for _ in range(120):  # half a second for a slipping object to show it
             self._step()
