@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+import yaml
 
 SCANNED_YAML = """\
 name: scanned_mug
@@ -67,3 +68,38 @@ def scanned_object_dir(tmp_path: Path) -> Path:
     scanned_mesh().export(folder / "scan.ply")
     (folder / "object.yaml").write_text(SCANNED_YAML)
     return folder
+
+
+def _top_down(name: str, kind: str, x: float, y: float, z_end: float, yaw: float, **extra) -> dict:
+    """A WRT coming straight down over (x, y) to palm height z_end, palm yaw ``yaw``."""
+    rpy = [3.1416, 0.0, yaw]
+    return {"name": name, "kind": kind, **extra, "waypoints": [
+        {"xyz": [x, y, 0.40], "rpy": rpy}, {"xyz": [x, y, 0.30], "rpy": rpy}, {"xyz": [x, y, z_end], "rpy": rpy}]}
+
+
+@pytest.fixture
+def small_box(tmp_path, monkeypatch):
+    """Writes a small box object (a coarse grid, top-down WRTs) into tmp_path and returns its
+    folder; RRG_CACHE points into tmp_path. Call ``small_box(name, wrts=..., size=..., ...)``
+    with WRT dicts, e.g. from ``small_box.top_down(...)``."""
+    monkeypatch.setenv("RRG_CACHE", str(tmp_path / "cache"))
+
+    def make(name="smallbox", wrts=None, size=(0.05, 0.08, 0.12), goal=None, shape=(15, 15, 9),
+             sigma=(0.02, 0.02, 0.2)) -> Path:
+        data = {
+            "name": name, "mesh": {"recipe": {"kind": "box", "size": list(size)}},
+            "mass": 0.3, "friction": 0.5, "resting_pose": [0.0, 0.0, 0.0],
+            "goal": goal or {"x_tol": 0.015, "y_tol": 0.015, "theta_tol": 0.15},
+            "wrts": wrts or [_top_down("goal", "goal", 0.0, 0.0, 0.16, 1.5708, open_angle=-0.3)],
+            "uncertainty": {
+                "high": {"sigma": list(sigma), "grid": {"shape": list(shape), "spacing": [0.01, 0.01, 0.1]}},
+                "low": {"sigma": [0.01, 0.01, 0.05], "grid": {"shape": list(shape), "spacing": [0.0025, 0.0025, 0.01]}},
+            },
+        }
+        folder = tmp_path / name
+        folder.mkdir(exist_ok=True)
+        (folder / "object.yaml").write_text(yaml.safe_dump(data))
+        return folder
+
+    make.top_down = _top_down
+    return make

@@ -3,33 +3,14 @@
 import json
 
 import pytest
-import yaml
 
 from rrg_cli.cli.app import main
 
-OBJ = {
-    "name": "planbox",
-    "mesh": {"recipe": {"kind": "box", "size": [0.05, 0.08, 0.12]}},
-    "mass": 0.3, "friction": 0.5, "resting_pose": [0.0, 0.0, 0.0],
-    "goal": {"x_tol": 0.015, "y_tol": 0.05, "theta_tol": 0.15},
-    "wrts": [
-        {"name": "goal", "kind": "goal", "open_angle": -0.3, "waypoints": [
-            {"xyz": [0, 0, 0.40], "rpy": [3.1416, 0, 1.5708]}, {"xyz": [0, 0, 0.16], "rpy": [3.1416, 0, 1.5708]}]},
-        {"name": "poke", "kind": "info", "close": False, "waypoints": [
-            {"xyz": [-0.03, 0.07, 0.40], "rpy": [3.1416, 0, 0]}, {"xyz": [-0.03, 0.07, 0.12], "rpy": [3.1416, 0, 0]}]},
-    ],
-    "uncertainty": {
-        "high": {"sigma": [0.02, 0.02, 0.2], "grid": {"shape": [15, 15, 9], "spacing": [0.01, 0.01, 0.1]}},
-        "low": {"sigma": [0.01, 0.01, 0.05], "grid": {"shape": [15, 15, 9], "spacing": [0.0025, 0.0025, 0.01]}},
-    },
-}
-
-
-def test_plan_json_keys_and_values(tmp_path, monkeypatch, capsys):
-    monkeypatch.setenv("RRG_CACHE", str(tmp_path / "cache"))
-    folder = tmp_path / "planbox"
-    folder.mkdir()
-    (folder / "object.yaml").write_text(yaml.safe_dump(OBJ))
+def test_plan_json_keys_and_values(small_box, capsys):
+    td = small_box.top_down
+    folder = small_box("planbox", goal={"x_tol": 0.015, "y_tol": 0.05, "theta_tol": 0.15},
+                       wrts=[td("goal", "goal", 0.0, 0.0, 0.16, 1.5708, open_angle=-0.3),
+                             td("poke", "info", -0.03, 0.07, 0.12, 0.0, close=False)])
     with pytest.raises(SystemExit) as exc:
         main(["plan", "--object", str(folder), "--horizon", "2", "--json"])
     assert exc.value.code == 0

@@ -4,7 +4,6 @@ import json
 
 import numpy as np
 import pytest
-import yaml
 
 from rrg_cli.backends import make_backend
 from rrg_cli.core.object_config import load_object
@@ -12,31 +11,10 @@ from rrg_cli.wrt.belief import BeliefGrid
 from rrg_cli.wrt.loop import run_trial, sample_true_pose
 from rrg_cli.wrt.planner import planning_model
 
-BOX = {
-    "name": "loopbox",
-    "mesh": {"recipe": {"kind": "box", "size": [0.05, 0.08, 0.12]}},
-    "mass": 0.3, "friction": 0.5, "resting_pose": [0.0, 0.0, 0.0],
-    "goal": {"x_tol": 0.015, "y_tol": 0.015, "theta_tol": 0.15},
-    "wrts": [
-        # top-down, fingers closing across the 5 cm side: F3 on one face, F1/F2 on the other
-        {"name": "goal", "kind": "goal", "open_angle": -0.3, "waypoints": [
-            {"xyz": [0, 0, 0.40], "rpy": [3.1416, 0, 1.5708]}, {"xyz": [0, 0, 0.30], "rpy": [3.1416, 0, 1.5708]},
-            {"xyz": [0, 0, 0.16], "rpy": [3.1416, 0, 1.5708]}]},
-    ],
-    "uncertainty": {
-        "high": {"sigma": [0.02, 0.02, 0.2], "grid": {"shape": [15, 15, 9], "spacing": [0.01, 0.01, 0.1]}},
-        "low": {"sigma": [0.01, 0.01, 0.05], "grid": {"shape": [15, 15, 9], "spacing": [0.0025, 0.0025, 0.01]}},
-    },
-}
-
-
 @pytest.fixture
-def box_cfg(tmp_path, monkeypatch):
-    monkeypatch.setenv("RRG_CACHE", str(tmp_path / "cache"))
-    folder = tmp_path / "loopbox"
-    folder.mkdir()
-    (folder / "object.yaml").write_text(yaml.safe_dump(BOX))
-    return load_object(folder)
+def box_cfg(small_box):
+    # top-down, fingers closing across the 5 cm side: F3 on one face, F1/F2 on the other
+    return load_object(small_box("loopbox"))
 
 
 def test_three_cm_off_gives_contacts_that_move_the_estimate_towards_the_truth(box_cfg):

@@ -11,33 +11,11 @@ from rrg_cli.core.planner_config import load_planner
 from rrg_cli.store.h5 import CacheMissWarning
 from rrg_cli.wrt.precompute import object_model, omega_location, precompute_object
 
-BOX = {
-    "name": "testbox",
-    "mesh": {"recipe": {"kind": "box", "size": [0.06, 0.10, 0.12]}},
-    "mass": 0.3, "friction": 0.5, "resting_pose": [0.0, 0.0, 0.0],
-    "goal": {"x_tol": 0.015, "y_tol": 0.015, "theta_tol": 0.1},
-    "wrts": [
-        {"name": "goal", "kind": "goal", "waypoints": [
-            {"xyz": [0, 0, 0.40], "rpy": [3.1416, 0, 1.5708]}, {"xyz": [0, 0, 0.30], "rpy": [3.1416, 0, 1.5708]},
-            {"xyz": [0, 0, 0.15], "rpy": [3.1416, 0, 1.5708]}]},
-        {"name": "info1", "kind": "info", "waypoints": [
-            {"xyz": [-0.04, 0, 0.40], "rpy": [3.1416, 0, 0]}, {"xyz": [-0.04, 0, 0.30], "rpy": [3.1416, 0, 0]},
-            {"xyz": [-0.04, 0, 0.15], "rpy": [3.1416, 0, 0]}]},
-    ],
-    "uncertainty": {
-        "high": {"sigma": [0.03, 0.03, 0.3], "grid": {"shape": [11, 11, 5], "spacing": [0.01, 0.01, 0.1]}},
-        "low": {"sigma": [0.01, 0.01, 0.05], "grid": {"shape": [11, 11, 5], "spacing": [0.0025, 0.0025, 0.01]}},
-    },
-}
-
-
 @pytest.fixture
-def box_dir(tmp_path, monkeypatch):
-    monkeypatch.setenv("RRG_CACHE", str(tmp_path / "cache"))
-    folder = tmp_path / "testbox"
-    folder.mkdir()
-    (folder / "object.yaml").write_text(yaml.safe_dump(BOX))
-    return folder
+def box_dir(small_box):
+    td = small_box.top_down
+    return small_box("testbox", size=(0.06, 0.10, 0.12), shape=(11, 11, 5), sigma=(0.03, 0.03, 0.3),
+                     wrts=[td("goal", "goal", 0.0, 0.0, 0.15, 1.5708), td("info1", "info", -0.04, 0.0, 0.15, 0.0)])
 
 
 def edit(folder: Path, change) -> None:
