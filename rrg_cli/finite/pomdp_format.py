@@ -394,22 +394,16 @@ def format_pomdp(m: POMDP) -> str:
     st = [n if _safe_name(n) else str(k) for k, n in enumerate(m.states)]
     ac = [n if _safe_name(n) else str(k) for k, n in enumerate(m.actions)]
     ob = [n if _safe_name(n) else str(k) for k, n in enumerate(m.observations)]
-    for a in range(A):
-        for s in range(S):
-            row = m.T[a, s]
-            nz = np.flatnonzero(row)
-            if len(nz) <= 3:
-                lines += [f"T: {ac[a]} : {st[s]} : {st[t]} {_fmt(row[t])}" for t in nz]
-            else:
-                lines += [f"T: {ac[a]} : {st[s]}", " ".join(_fmt(p) for p in row)]
-    for a in range(A):
-        for s in range(S):
-            row = m.O[a, s]
-            nz = np.flatnonzero(row)
-            if len(nz) <= 3:
-                lines += [f"O: {ac[a]} : {st[s]} : {ob[o]} {_fmt(row[o])}" for o in nz]
-            else:
-                lines += [f"O: {ac[a]} : {st[s]}", " ".join(_fmt(p) for p in row)]
+    # sparse rows as single entries, dense ones as a row of numbers
+    for key, table, targets in (("T", m.T, st), ("O", m.O, ob)):
+        for a in range(A):
+            for s in range(S):
+                row = table[a, s]
+                nz = np.flatnonzero(row)
+                if len(nz) <= 3:
+                    lines += [f"{key}: {ac[a]} : {st[s]} : {targets[j]} {_fmt(row[j])}" for j in nz]
+                else:
+                    lines += [f"{key}: {ac[a]} : {st[s]}", " ".join(_fmt(p) for p in row)]
     if m.R_full is None:
         for a in range(A):
             for s in np.flatnonzero(m.R[a]):
