@@ -73,19 +73,22 @@ def match_clusters(table: OmegaTable, order: np.ndarray, params: ClusteringParam
     # sensors are unique within one observation (a finger's sensors appear at stage 0 or at
     # its own closing, never both), so contacts pair up by sensor id after sorting
     key_sort = np.argsort(np.where(sensor >= 0, sensor, 1 << 20), axis=1, kind="stable")
-    sensor_s = np.take_along_axis(sensor, key_sort, axis=1)
     pos_s = np.take_along_axis(pos, key_sort[..., None], axis=1)
     nrm_s = np.take_along_axis(nrm, key_sort[..., None], axis=1)
-    signature = [tuple(int(v) for v in row if v >= 0) for row in sensor_s]
+    # an observation's signature is its set of sensors, as a bit mask (sensors are unique)
+    signature = np.where(sensor >= 0, np.left_shift(1, np.maximum(sensor, 0)), 0).sum(axis=1)
+    n_sensed = (sensor >= 0).sum(axis=1)
     labels = np.full(m, -1, np.int64)
     cos_limit = np.cos(params.match_angle)
     next_label = 0
-    groups: dict[tuple, list[int]] = {}
-    for cell in order:  # group by signature, keeping the likelihood order
-        groups.setdefault(signature[cell], []).append(int(cell))
-    for sig, members in groups.items():
-        members = np.asarray(members)
-        k = len(sig)
+    # groups of equal signature, ordered by their likeliest member, members most likely first
+    _, first, inverse = np.unique(signature[order], return_index=True, return_inverse=True)
+    rank = np.argsort(np.argsort(first))[inverse.ravel()]
+    ranked = order[np.argsort(rank, kind="stable")]
+    starts = np.r_[0, np.flatnonzero(np.diff(np.sort(rank))) + 1, len(ranked)]
+    for g0, g1 in zip(starts[:-1], starts[1:]):
+        members = ranked[g0:g1]
+        k = int(n_sensed[members[0]])
         if k == 0:  # no sensed contact: one cluster (the swept path is not used in planning)
             labels[members] = next_label
             next_label += 1
