@@ -219,9 +219,11 @@ def _interp_pose(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
     out[:, :3, 3] = a[:3, 3] + t[:, None] * (b[:3, 3] - a[:3, 3])
     if angle < 1e-9:
         out[:, :3, :3] = a[:3, :3]
-    else:
-        for i, ti in enumerate(t):  # only the cells that stopped on this chord
-            out[i, :3, :3] = a[:3, :3] @ rodrigues(axis, angle * float(ti))
+    else:  # Rodrigues for every fraction at once
+        K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        th = angle * np.asarray(t, float)[:, None, None]
+        turn = np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * (K @ K)
+        out[:, :3, :3] = a[:3, :3] @ turn
     return out
 
 
