@@ -121,8 +121,9 @@ class BeliefGrid:
     def __post_init__(self):
         self._settle(copy=True)
 
-    def _settle(self, copy: bool) -> None:
-        """Validate and freeze the fields (``copy=False``: ``probs`` is a fresh array nobody else holds)."""
+    def _settle(self, copy: bool, normalised: bool = False) -> None:
+        """Validate and freeze the fields (``copy=False``: ``probs`` is a fresh array nobody else
+        holds; ``normalised``: it was just scaled from weights checked finite and non-negative)."""
         centre = np.asarray(self.centre, dtype=float).reshape(3).copy()
         centre[2] = wrap_angle(centre[2])
         spacing = np.asarray(self.spacing, dtype=float).reshape(3).copy()
@@ -131,11 +132,12 @@ class BeliefGrid:
             raise ValueError(f"probs must be (nx, ny, nθ), got shape {probs.shape}")
         if np.any(spacing <= 0):
             raise ValueError(f"grid spacings must be positive, got {spacing}")
-        total = probs.sum()  # NaN or ±inf anywhere makes the sum non-finite
-        if not np.isfinite(total) or (probs < 0).any():
-            raise ValueError("probabilities must be finite and non-negative")
-        if abs(total - 1.0) > _SUM_TOL:
-            raise ValueError(f"probabilities must sum to 1, got {total:.9g}; use BeliefGrid.normalised")
+        if not normalised:
+            total = probs.sum()  # NaN or ±inf anywhere makes the sum non-finite
+            if not np.isfinite(total) or (probs < 0).any():
+                raise ValueError("probabilities must be finite and non-negative")
+            if abs(total - 1.0) > _SUM_TOL:
+                raise ValueError(f"probabilities must sum to 1, got {total:.9g}; use BeliefGrid.normalised")
         for a in (centre, spacing, probs):
             a.setflags(write=False)
         object.__setattr__(self, "centre", centre)
@@ -148,8 +150,8 @@ class BeliefGrid:
     def normalised(cls, centre, spacing, weights: np.ndarray) -> "BeliefGrid":
         """A belief from non-negative weights (nx, ny, nθ), scaled to sum to 1."""
         w = np.asarray(weights, dtype=np.float64)
-        total = w.sum()
-        if not np.isfinite(total):
+        total = w.sum()  # NaN or ±inf anywhere makes the sum non-finite
+        if not np.isfinite(total) or w.min() < 0:
             raise ValueError("weights must be finite and non-negative")
         if not total > 0:
             raise EmptyBeliefError("the belief has no probability mass left on its grid.")
@@ -157,7 +159,7 @@ class BeliefGrid:
         object.__setattr__(belief, "centre", centre)
         object.__setattr__(belief, "spacing", spacing)
         object.__setattr__(belief, "probs", w / total)
-        belief._settle(copy=False)  # w / total is a new array: no second copy
+        belief._settle(copy=False, normalised=True)  # w / total is a new array: no second copy
         return belief
 
     def with_probs(self, weights: np.ndarray) -> "BeliefGrid":
@@ -313,12 +315,13 @@ class BeliefGrid:
         """P(region) under :meth:`shifted`, times the mass kept: ``s.probs[region].sum()·(1 − lost)``
         for ``s, lost = self.shifted(e, e0, grid)``, without building the shifted grid.
 
-        region: (nx, ny, nθ) bool on ``grid`` (a goal region holds a few dozen cells, §3.4.2).
+        region: (nx, ny, nθ) bool on ``grid`` (a goal region holds a few dozen cells, §3.4.2), or
+        its cells' indices ``np.nonzero(region)`` (what a caller asking thousands of times keeps).
         """
         from . import kernels  # numba: imported when first needed
 
         X, Y, T = self._pull_frac(e, e0, grid)
-        i, j, k = np.nonzero(np.asarray(region, bool))
+        i, j, k = region if isinstance(region, tuple) else np.nonzero(np.asarray(region, bool))
         inside, total = kernels.rigid_region_mass(self.probs, X, Y, T, self.periodic_theta, i, j, k)
         if not total > 0:
             return 0.0

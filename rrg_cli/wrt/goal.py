@@ -38,7 +38,9 @@ def goal_mask(goal: GoalConfig, hand: HandModel, table: OmegaTable) -> np.ndarra
     return mask.reshape(table.grid.shape)
 
 
-def p_goal(belief: BeliefGrid, e, table: OmegaTable, mask: np.ndarray) -> float:
-    """P_b(G(τ_g(e), w)): the belief's mass on the poses where the goal WRT run at e succeeds."""
+def p_goal(belief: BeliefGrid, e, table: OmegaTable, mask) -> float:
+    """P_b(G(τ_g(e), w)): the belief's mass on the poses where the goal WRT run at e succeeds.
+
+    mask: :func:`goal_mask`, or its ``np.nonzero`` indices."""
     # mass that falls off the stored grid is far from e, so outside the goal: it counts as failure
     return belief.shifted_probability(e, table.e0, table.grid, mask)

@@ -58,23 +58,26 @@ def contact_loglik(cells, pos, unit, has_n, pos_sigma, nrm_sigma, values, normal
             const -= np.log(nrm_sigma[i]) + _LOG_SQRT_2PI
     cos, sin = np.cos(cells[:, 2]), np.sin(cells[:, 2])
     out[:] = const
-    # contact-major: neighbouring cells read neighbouring voxels, so the field stays in cache
+    # contact-major: neighbouring cells read neighbouring voxels, so the field stays in cache;
+    # a contact's height, hence its z voxel, is the same at every cell
     for i in range(k):
+        bz, z0, z1, fz, rz = _axis(pos[i, 2], origin[2], upper[2], spacing, nz)
+        px, py, ux, uy, uz = pos[i, 0], pos[i, 1], unit[i, 0], unit[i, 1], unit[i, 2]
+        half_pos = 0.5 / pos_sigma[i] ** 2
+        half_nrm = 0.5 / nrm_sigma[i] ** 2 if has_n[i] else 0.0
         for j in range(m):
             c, s = cos[j], sin[j]
-            dx, dy = pos[i, 0] - cells[j, 0], pos[i, 1] - cells[j, 1]
+            dx, dy = px - cells[j, 0], py - cells[j, 1]
             bx, x0, x1, fx, rx = _axis(c * dx + s * dy, origin[0], upper[0], spacing, nx)
             by, y0, y1, fy, ry = _axis(-s * dx + c * dy, origin[1], upper[1], spacing, ny)
-            bz, z0, z1, fz, rz = _axis(pos[i, 2], origin[2], upper[2], spacing, nz)
             d = _trilinear(values, x0, y0, z0, x1, y1, z1, fx, fy, fz)
             d += np.sqrt(bx * bx + by * by + bz * bz)
-            acc = -0.5 * (d / pos_sigma[i]) ** 2
+            acc = -half_pos * d * d
             if has_n[i]:
-                lnx = c * unit[i, 0] + s * unit[i, 1]
-                lny = -s * unit[i, 0] + c * unit[i, 1]
-                cs = lnx * normals[rx, ry, rz, 0] + lny * normals[rx, ry, rz, 1] + unit[i, 2] * normals[rx, ry, rz, 2]
+                lnx, lny = c * ux + s * uy, -s * ux + c * uy
+                cs = lnx * normals[rx, ry, rz, 0] + lny * normals[rx, ry, rz, 1] + uz * normals[rx, ry, rz, 2]
                 angle = np.arccos(min(max(cs, -1.0), 1.0))
-                acc -= 0.5 * (angle / nrm_sigma[i]) ** 2
+                acc -= half_nrm * angle * angle
             out[j] += acc
     return out
 
@@ -215,16 +218,17 @@ def peak_mean_shift(off, w, inv2v, tol, max_iter):
 
 
 @numba.njit(cache=True)
-def blur3(src, kx, ky, kt, wrap_theta, tmp, out):
+def blur3(src, kx, ky, kt, wrap_theta, tmp, out, add):
     """Separable correlation of src (nx, ny, nθ) with odd kernels kx, ky, kt along x, y, θ into
-    out (same shape; tmp is scratch of that shape): zero beyond the x/y ends, θ zero beyond its
-    ends or wrapping (``wrap_theta``) — scipy.ndimage.correlate1d's 'constant' and 'wrap' modes
-    applied axis after axis. Each pass runs along contiguous rows, so it vectorises."""
+    out (same shape; added to it if ``add``; tmp is scratch of that shape): zero beyond the x/y
+    ends, θ zero beyond its ends or wrapping (``wrap_theta``) — scipy.ndimage.correlate1d's
+    'constant' and 'wrap' modes applied axis after axis. Each pass runs along contiguous rows,
+    so it vectorises."""
     nx, ny, nt = src.shape
     hx, hy, ht = (kx.shape[0] - 1) // 2, (ky.shape[0] - 1) // 2, (kt.shape[0] - 1) // 2
-    # x: out[i] = Σ_t kx[t]·src[i + t − hx], whole (ny, nθ) slabs at a time
-    tmp[:] = 0.0
+    # x: tmp[i] = Σ_t kx[t]·src[i + t − hx], whole (ny, nθ) slabs at a time
     for i in range(nx):
+        tmp[i] = 0.0
         for t in range(kx.shape[0]):
             q = i + t - hx
             if 0 <= q < nx:
@@ -232,33 +236,28 @@ def blur3(src, kx, ky, kt, wrap_theta, tmp, out):
                 for j in range(ny):
                     for l in range(nt):
                         tmp[i, j, l] += w * src[q, j, l]
-    # y
-    out[:] = 0.0
+    # y into a θ row padded by ht on both sides (wrapped or zero), then θ along it: the θ
+    # pass then needs no bounds test per tap
+    pad = np.empty(nt + 2 * ht)
     for i in range(nx):
         for j in range(ny):
+            pad[:] = 0.0
             for t in range(ky.shape[0]):
                 q = j + t - hy
                 if 0 <= q < ny:
                     w = ky[t]
                     for l in range(nt):
-                        out[i, j, l] += w * tmp[i, q, l]
-    # θ
-    if ht == 0 and kt[0] == 1.0:
-        return out
-    for i in range(nx):
-        for j in range(ny):
-            for l in range(nt):
-                tmp[i, j, l] = out[i, j, l]
-            for l in range(nt):
-                acc = 0.0
-                for t in range(kt.shape[0]):
-                    q = l + t - ht
-                    if q < 0 or q >= nt:
-                        if not wrap_theta:
-                            continue
-                        q %= nt
-                    acc += kt[t] * tmp[i, j, q]
-                out[i, j, l] = acc
+                        pad[ht + l] += w * tmp[i, q, l]
+            if wrap_theta:
+                for p in range(ht):
+                    pad[p] = pad[ht + (p - ht) % nt]
+                    pad[ht + nt + p] = pad[ht + p % nt]
+            if not add:
+                out[i, j] = 0.0
+            for t in range(kt.shape[0]):  # tap-major: the innermost loop runs along the row
+                w = kt[t]
+                for l in range(nt):
+                    out[i, j, l] += w * pad[l + t]
     return out
 
 

@@ -51,6 +51,7 @@ class PlanningModel:
     feasible: Feasible
     tree_feasible: Feasible | None = None  # a coarser F_τ below the root (default: ``feasible``)
     goal_masks: dict[str, np.ndarray] = field(default_factory=dict)
+    _goal_cells: dict = field(default_factory=dict)  # np.nonzero of each goal mask
     _loglik_cache: dict = field(default_factory=dict)
     _stored_keys: set = field(default_factory=set)  # cache keys holding a stored, complete grid
     _pushes: dict = field(default_factory=dict)
@@ -59,6 +60,7 @@ class PlanningModel:
         for w in self.object.wrts:
             if w.kind == "goal":
                 self.goal_masks[w.name] = goal_mask(self.object.goal, self.hand, self.omegas[w.name].table)
+                self._goal_cells[w.name] = np.nonzero(self.goal_masks[w.name])
 
     @property
     def com(self) -> np.ndarray:
@@ -116,9 +118,9 @@ class PlanningModel:
         e_world = e if to_world is None else pose.compose(to_world, e)
         feasible = self.feasible if to_world is None or self.tree_feasible is None else self.tree_feasible
         best = 0.0
-        for name, mask in self.goal_masks.items():
+        for name, cells in self._goal_cells.items():
             if feasible(self.object.wrt(name), e_world):
-                best = max(best, p_goal(belief, e, self.omegas[name].table, mask))
+                best = max(best, p_goal(belief, e, self.omegas[name].table, cells))
         return best
 
 

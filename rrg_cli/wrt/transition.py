@@ -41,8 +41,9 @@ def gaussian_kernel(sigma: float, spacing: float, support: float) -> np.ndarray:
 
 
 def blur(mass: np.ndarray, spacing: np.ndarray, sigma: float, params: TransitionParams,
-         periodic_theta: bool) -> np.ndarray:
-    """Separable truncated Gaussian filter of σ (m; σ·10 rad on θ). mass: (nx, ny, nθ) -> same.
+         periodic_theta: bool, add_to: np.ndarray | None = None) -> np.ndarray:
+    """Separable truncated Gaussian filter of σ (m; σ·10 rad on θ). mass: (nx, ny, nθ) -> same,
+    or added into ``add_to`` (C-contiguous float64 of that shape), which is returned.
 
     Mass filtered past the x/y borders is lost (mode 'constant'); θ wraps on a full circle.
     """
@@ -54,8 +55,8 @@ def blur(mass: np.ndarray, spacing: np.ndarray, sigma: float, params: Transition
     k = [gaussian_kernel(sigmas[a], float(spacing[a]), supports[a]) for a in range(3)]
     # The kernels are symmetric, so correlating scatters as much as it gathers.
     src = np.ascontiguousarray(mass, dtype=np.float64)
-    out = np.empty_like(src)
-    return kernels.blur3(src, k[0], k[1], k[2], bool(periodic_theta), np.empty_like(src), out)
+    out = np.empty_like(src) if add_to is None else add_to
+    return kernels.blur3(src, k[0], k[1], k[2], bool(periodic_theta), np.empty_like(src), out, add_to is not None)
 
 
 def _forces(contacts_pos: np.ndarray, contacts_nrm: np.ndarray) -> tuple[np.ndarray, float]:
@@ -122,9 +123,8 @@ def transition_mass(belief: BeliefGrid, contacts_pos: np.ndarray, contacts_nrm: 
                        RAD_PER_METRE, belief.spacing, belief.periodic_theta,
                        NEGLIGIBLE * float(belief.probs.max()), stays, moved)
     periodic = belief.periodic_theta
-    stays = blur(stays.reshape(belief.shape), belief.spacing, params.sigma_stay, params, periodic)
-    bumped = blur(moved.reshape(belief.shape), belief.spacing, params.sigma_bump, params, periodic)
-    return stays + bumped
+    out = blur(stays.reshape(belief.shape), belief.spacing, params.sigma_stay, params, periodic)
+    return blur(moved.reshape(belief.shape), belief.spacing, params.sigma_bump, params, periodic, add_to=out)
 
 
 def transition(belief: BeliefGrid, contacts_pos: np.ndarray, contacts_nrm: np.ndarray,
@@ -190,10 +190,8 @@ def reorient_mass(belief: BeliefGrid, rotation: float, params: TransitionParams,
     floor = NEGLIGIBLE * float(belief.probs.max())  # negligible cells are not worth moving
     ok = kernels.shift_splat(belief.probs, 1.0 - p_fail, *onto_new_grid(dx, dy, rotation), periodic, floor,
                              np.zeros(n))
-    ok = blur(ok.reshape(shape), spacing, params.sigma_bump, params, periodic)
     failed = kernels.shift_splat(belief.probs, p_fail, *onto_new_grid(0.0, 0.0, 0.0), periodic, floor, np.zeros(n))
-    failed = failed.reshape(shape)
-    return centre, ok + failed
+    return centre, blur(ok.reshape(shape), spacing, params.sigma_bump, params, periodic, add_to=failed.reshape(shape))
 
 
 def reorient(belief: BeliefGrid, rotation: float, params: TransitionParams,
