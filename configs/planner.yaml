@@ -26,3 +26,4 @@ search:                          # §3.2, §3.11
   branch_cumulative: 0.5         # on-line pruning of observation branches
   delta: 0.1                     # declare success when P_b(G) > 1 - δ
   max_actions: 10
+  threads: 2                     # the root's branches are valued on this many threads (1: none)

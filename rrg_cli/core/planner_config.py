@@ -46,6 +46,7 @@ class SearchParams(Strict):
     branch_cumulative: float = Field(0.5, gt=0, le=1)
     delta: float = Field(0.1, gt=0, lt=1)
     max_actions: int = Field(10, ge=1)
+    threads: int = Field(2, ge=1, le=64)  # the root's branches are valued in parallel
 
 
 class PlannerConfig(Strict):

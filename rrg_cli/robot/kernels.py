@@ -20,7 +20,7 @@ from numba import njit
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _dh_trig(theta, ca, sa, d, a, out):
     """Standard DH transform Rz(θ)·Tz(d)·Tx(a)·Rx(α) into out (4, 4), with cos α, sin α given
     (they are constants of the arm)."""
@@ -31,13 +31,13 @@ def _dh_trig(theta, ca, sa, d, a, out):
     out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _dh(theta, d, a, alpha, out):
     """Standard DH transform Rz(θ)·Tz(d)·Tx(a)·Rx(α) into out (4, 4)."""
     _dh_trig(theta, math.cos(alpha), math.sin(alpha), d, a, out)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _mul_affine(A, B, out):
     """out = A·B for 4×4 rigid transforms (last rows 0 0 0 1)."""
     for i in range(3):
@@ -47,7 +47,7 @@ def _mul_affine(A, B, out):
     out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _mul4(A, B, out):
     for i in range(4):
         for j in range(4):
@@ -57,7 +57,7 @@ def _mul4(A, B, out):
             out[i, j] = s
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def fk_frames(q, offset, d, a, alpha, base):
     """World frames of DH frames 0..7. q: (N, 7) -> (N, 8, 4, 4)."""
     n = q.shape[0]
@@ -71,7 +71,7 @@ def fk_frames(q, offset, d, a, alpha, base):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def palm_poses(q, offset, d, a, alpha, base, flange_to_palm):
     """World palm poses. q: (N, 7) -> (N, 4, 4)."""
     n = q.shape[0]
@@ -89,12 +89,12 @@ def palm_poses(q, offset, d, a, alpha, base, flange_to_palm):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _clip1(x):
     return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def ik_solutions(F, T, q3, offset, d, a, alpha, base, flange_to_palm, lower, upper, tol):
     """Closed-form WAM IK (see :func:`rrg_cli.robot.ik.ik_candidates` for the derivation).
 
@@ -224,7 +224,7 @@ def ik_solutions(F, T, q3, offset, d, a, alpha, base, flange_to_palm, lower, upp
     return q, reached, ok
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def rotation_vectors(E):
     """Rotation vectors of rotation matrices. E: (N, 3, 3) -> (N, 3).
 
@@ -244,7 +244,7 @@ def rotation_vectors(E):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def greedy_diverse(q, order, limit, min_sep):
     """Indices of q (k, 7) in ``order``, skipping any within min_sep of one already chosen,
     at most ``limit``. -> (≤ limit,) int."""
@@ -268,7 +268,7 @@ def greedy_diverse(q, order, limit, min_sep):
     return chosen[:n]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def interpolate(Ta, Tb, w, f):
     """Poses at fractions f between Ta and Tb: straight-line position, rotation Ra·exp(f·w).
 
@@ -302,7 +302,7 @@ def interpolate(Ta, Tb, w, f):
 
 # --- B.2.4: damped least-squares IK and the Cartesian joint path -----------------------------
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _rotvec(E, out):
     """Rotation vector of one rotation matrix E (3, 3) into out (3,), as :func:`rotation_vectors`."""
     v0 = 0.5 * (E[2, 1] - E[1, 2])
@@ -314,7 +314,7 @@ def _rotvec(E, out):
     out[0], out[1], out[2] = v0 * scale, v1 * scale, v2 * scale
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _pose_error(Tt, T, E, out):
     """6-vector (Tt.p − T.p, rotation vector of Tt.R·T.Rᵀ) into out (6,); E (3, 3) is scratch."""
     for i in range(3):
@@ -324,7 +324,7 @@ def _pose_error(Tt, T, E, out):
     _rotvec(E, out[3:])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _fk_into(q, offset, d, a, alpha, base, frames, local):
     """DH frames 0..7 of one configuration q (7,) into frames (8, 4, 4), as :func:`fk_frames`."""
     frames[0] = base
@@ -333,7 +333,7 @@ def _fk_into(q, offset, d, a, alpha, base, frames, local):
         _mul4(frames[i], local, frames[i + 1])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _solve6(A, b, x):
     """x = A⁻¹ b for one 6×6 system by Gaussian elimination with partial pivoting (A, b overwritten)."""
     n = 6
@@ -359,7 +359,7 @@ def _solve6(A, b, x):
         x[k] = s / A[k, k]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def dls_refine(T, q0, iterations, lam2, offset, d, a, alpha, base, flange_to_palm, lower, upper):
     """Damped least-squares IK steps (see :func:`rrg_cli.robot.ik.refine_dls`).
 
@@ -415,7 +415,7 @@ def dls_refine(T, q0, iterations, lam2, offset, d, a, alpha, base, flange_to_pal
     return q
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _palm_into(q, offset, d, a, alpha, base, flange_to_palm, cur, nxt, local, out):
     """World palm pose of one configuration q (7,) into out (4, 4), as :func:`palm_poses`."""
     cur[:, :] = base
@@ -426,12 +426,12 @@ def _palm_into(q, offset, d, a, alpha, base, flange_to_palm, cur, nxt, local, ou
     _mul4(cur, flange_to_palm, out)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _norm3(x0, x1, x2):
     return math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def cartesian_path(
     poses, joints, counts, max_joint_step, iterations, lam2, base_inv, palm_to_flange,
     offset, d, a, alpha, base, flange_to_palm, lower, upper, tol,
@@ -544,7 +544,7 @@ def cartesian_path(
     return q, segment, err, continuous
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def consistent_chain(
     start, F, T, q_sol, ok_sol, mids, per_step, max_position, max_rotation,
     offset, d, a, alpha, base, flange_to_palm, lower, upper, tol,
@@ -613,7 +613,7 @@ def consistent_chain(
     return chain, True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def table_overlaps(q, frame, local, half, lo, hi, offset, d, a, alpha, base, flange_to_palm):
     """Broad phase of the table check: world poses of the collision shapes and whether each
     one's world AABB overlaps its table box (see :class:`rrg_cli.robot.feasibility.TableChecker`).

@@ -16,7 +16,7 @@ import numpy as np
 _LOG_SQRT_2PI = 0.5 * np.log(2.0 * np.pi)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, nogil=True, inline="always")
 def _axis(v, lo, hi, spacing, n):
     """One axis of :func:`rrg_cli.geometry.sdf.query`: (distance past the box, lower voxel,
     upper voxel, fraction, nearest voxel) of coordinate v on an axis of n samples."""
@@ -32,7 +32,7 @@ def _axis(v, lo, hi, spacing, n):
     return past, i0, min(i0 + 1, n - 1), f, near
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, nogil=True, inline="always")
 def _trilinear(values, x0, y0, z0, x1, y1, z1, fx, fy, fz):
     """Trilinear value of the samples values[x0|x1, y0|y1, z0|z1] at fractions (fx, fy, fz)."""
     return ((1.0 - fx) * ((1.0 - fy) * ((1.0 - fz) * values[x0, y0, z0] + fz * values[x0, y0, z1])
@@ -41,7 +41,7 @@ def _trilinear(values, x0, y0, z0, x1, y1, z1, fx, fy, fz):
                     + fy * ((1.0 - fz) * values[x1, y1, z0] + fz * values[x1, y1, z1])))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def contact_loglik(cells, pos, unit, has_n, pos_sigma, nrm_sigma, values, normals, origin, spacing,
                    upper, out):
     """:func:`rrg_cli.wrt.likelihood.contact_loglik` over cells (m, 3) into out (m,).
@@ -82,7 +82,7 @@ def contact_loglik(cells, pos, unit, has_n, pos_sigma, nrm_sigma, values, normal
     return out
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, nogil=True, inline="always")
 def _deposit(out, w, fx, fy, ft, nx, ny, nt, periodic_theta):
     x0, y0, t0 = int(np.floor(fx)), int(np.floor(fy)), int(np.floor(ft))
     ax, ay, at = fx - x0, fy - y0, ft - t0
@@ -119,7 +119,7 @@ def _deposit(out, w, fx, fy, ft, nx, ny, nt, periodic_theta):
                 out[(xi * ny + yi) * nt + ti] += wxy * (at if it else 1.0 - at)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def bump_split(probs, x, y, th, force, tau0, com, metres_per_force, radians_per_torque, p_bump,
                stay_zone, rad_per_metre, spacing, periodic_theta, floor, stays, moved):
     """The two branches of :func:`rrg_cli.wrt.transition.transition_mass` before blurring.
@@ -166,7 +166,7 @@ def bump_split(probs, x, y, th, force, tau0, com, metres_per_force, radians_per_
                          nx, ny, nt, periodic_theta)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def peak_mean_shift(off, w, inv2v, tol, max_iter):
     """Peak near 0 of S(u) = Σ_i w_i exp(−|u − off_i|²·inv2v) (the smoothed MLS of §3.4.1).
 
@@ -217,7 +217,7 @@ def peak_mean_shift(off, w, inv2v, tol, max_iter):
     return u
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def blur3(src, kx, ky, kt, wrap_theta, tmp, out, add):
     """Separable correlation of src (nx, ny, nθ) with odd kernels kx, ky, kt along x, y, θ into
     out (same shape; added to it if ``add``; tmp is scratch of that shape): zero beyond the x/y
@@ -261,7 +261,7 @@ def blur3(src, kx, ky, kt, wrap_theta, tmp, out, add):
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _theta_weights(T, nt, periodic_theta):
     """Linear-interpolation corners of θ indices T (c,) on an axis of nt samples: lower and upper
     index (c,), their weights (c,); a corner off a non-periodic axis weighs 0."""
@@ -283,7 +283,7 @@ def _theta_weights(T, nt, periodic_theta):
     return t0, t1, w0, w1
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, nogil=True, inline="always")
 def _xy_corners(x, y, nx, ny):
     """Bilinear corners of (x, y) on an nx × ny grid: 4 (i, j) pairs and weights (0 off the grid)."""
     ci, cj, cw = np.zeros(4, np.int64), np.zeros(4, np.int64), np.zeros(4)
@@ -300,7 +300,7 @@ def _xy_corners(x, y, nx, ny):
     return ci, cj, cw
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def rigid_pull(values, X, Y, T, periodic_theta, out):
     """Trilinear interpolation at the indices of a rigid motion: out[i, j, k] =
     values trilinearly at (X[i, j], Y[i, j], T[k]) (:func:`rrg_cli.wrt.belief.rigid_frac`), zero
@@ -319,7 +319,7 @@ def rigid_pull(values, X, Y, T, periodic_theta, out):
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def rigid_region_mass(values, X, Y, T, periodic_theta, ri, rj, rk):
     """(Σ over the region's cells, Σ over all cells) of :func:`rigid_pull`'s output, without
     storing it. ri, rj, rk: (r,) the region's cell indices."""
@@ -352,7 +352,7 @@ def rigid_region_mass(values, X, Y, T, periodic_theta, ri, rj, rk):
     return inside, total
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def rigid_kept(values, X, Y, T, n0, n1, n2, periodic_theta):
     """Mass of the cells of ``values`` whose image (X[i, j], Y[i, j], T[k]) lies within the cells
     of an n0 × n1 × n2 grid (every θ on a periodic axis)."""
@@ -367,26 +367,28 @@ def rigid_kept(values, X, Y, T, n0, n1, n2, periodic_theta):
     return kept
 
 
-@numba.njit(cache=True)
-def weigh(mass, loglik, out):
-    """out = mass · exp(loglik − max loglik) where loglik is finite, else 0 (all (n,) float64);
-    returns Σ out (0 when no log-likelihood is finite). The posterior weights of the planner's
-    branch beliefs in one pass instead of five."""
+@numba.njit(cache=True, nogil=True)
+def weigh(mass, loglik, floor, out):
+    """out = mass · exp(loglik − max loglik) over the cells holding more than ``floor`` mass
+    with a finite loglik, else 0 (all (n,) float64; the max is taken over those cells too);
+    returns Σ out (0 when there are none). The posterior weights of the planner's branch
+    beliefs in one pass instead of five; which cells count depends on this mass alone (not on
+    what other nodes have computed of the loglik)."""
     top = -np.inf
     for i in range(loglik.shape[0]):
-        if np.isfinite(loglik[i]) and loglik[i] > top:
+        if mass[i] > floor and np.isfinite(loglik[i]) and loglik[i] > top:
             top = loglik[i]
     total = 0.0
     for i in range(loglik.shape[0]):
         w = 0.0
-        if np.isfinite(loglik[i]) and mass[i] != 0.0:
+        if mass[i] > floor and np.isfinite(loglik[i]):
             w = mass[i] * np.exp(loglik[i] - top)
         out[i] = w
         total += w
     return total
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def swept_min_sdf(cell_xy, group_start, group_theta, pts, stage, values, corner_min, origin, spacing, lo, hi,
                   bin_width, out):
     """Least negative SDF value per (cell, stage) of world points swept past an object at each cell.
@@ -448,7 +450,7 @@ def swept_min_sdf(cell_xy, group_start, group_theta, pts, stage, values, corner_
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def shift_splat(mass, scale, ox, oy, ot, periodic_theta, floor, out):
     """Deposit scale·mass[i, j, k] trilinearly at the fractional index (i + ox[k], j + oy[k], ot[k])
     of out (nx·ny·nθ',), dropping what lands off the grid (θ wraps if periodic): the splat of

@@ -33,20 +33,32 @@ def default_robot() -> Robot:
 
 class FeasibilityCache:
     """F_τ(e) memoised on e rounded to ``resolution`` (5 mm / 0.02 rad by default): the search
-    asks the same e repeatedly."""
+    asks the same e repeatedly. ``snap``: judge F_τ at the rounded e itself, so that the answer
+    for a cell does not depend on which e asked first (the search's threads ask in no fixed
+    order); otherwise at the first e asked."""
 
-    def __init__(self, robot: Robot, resolution=(0.005, 0.005, 0.02)):
+    def __init__(self, robot: Robot, resolution=(0.005, 0.005, 0.02), snap: bool = False):
         self.robot = robot
         self.resolution = np.asarray(resolution, float)
+        self.snap = snap
         self._memo: dict = {}
         self.calls = 0
 
     def __call__(self, wrt: WRTConfig, e: np.ndarray) -> bool:
-        key = (wrt.name, *np.round(np.asarray(e, float) / self.resolution).astype(int).tolist())
+        cell = np.round(np.asarray(e, float) / self.resolution).astype(int)
+        key = (wrt.name, *cell.tolist())
         if key not in self._memo:
             self.calls += 1
-            self._memo[key] = bool(robot_feasible(self.robot, wrt, e).ok)
+            at = cell * self.resolution if self.snap else e
+            self._memo[key] = bool(robot_feasible(self.robot, wrt, at).ok)
         return self._memo[key]
+
+
+def tree_feasibility(robot: Robot) -> FeasibilityCache:
+    """F_τ below the search's root: there it only asks whether a WRT could run near a predicted
+    estimate, and 2 cm / 0.1 rad (one grid cell) is fine enough and saves most IK solves; the
+    loop checks F_τ(e) exactly before anything runs."""
+    return FeasibilityCache(robot, (0.02, 0.02, 0.1), snap=True)
 
 
 def planning_model(cfg: ObjectConfig, level: str = "high", params: PlannerConfig | None = None,
@@ -65,10 +77,7 @@ def planning_model(cfg: ObjectConfig, level: str = "high", params: PlannerConfig
         omegas=load_omegas(cfg, level),
         params=params or load_planner(),
         feasible=FeasibilityCache(robot or default_robot()),
-        # below the root the search only asks whether a WRT could run near a predicted
-        # estimate: 2 cm / 0.1 rad (one grid cell) is fine enough and saves most IK solves;
-        # the loop checks F_τ(e) exactly before anything runs
-        tree_feasible=FeasibilityCache(robot or default_robot(), (0.02, 0.02, 0.1)),
+        tree_feasible=tree_feasibility(robot or default_robot()),
     )
     ForwardSearch(planning, horizon=1).decide(BeliefGrid.from_preset(cfg, level))
     return planning

@@ -13,7 +13,9 @@ valued by the probability of success of the best goal WRT at their most likely s
 
 from __future__ import annotations
 
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -141,6 +143,7 @@ class ForwardSearch:
         self.horizon = horizon or model.params.search.horizon
         self.leaf = leaf or model.params.search.leaf
         self.nodes = 0
+        self._count = threading.Lock()  # root branches run on several threads
 
     # --- values -------------------------------------------------------------------------
 
@@ -186,40 +189,55 @@ class ForwardSearch:
         mass = transition_mass(shifted, cpos, cnrm, self.model.com, self.model.params.transition)
         ll = self.model.cell_loglik(wrt.name, br.canonical_cell, mass)
         w = np.empty(mass.size)
-        total = kernels.weigh(mass.ravel(), ll.ravel(), w)
+        # the cells cell_loglik computes for this mass, and only those (others may hold values
+        # other nodes asked for, and must not make the answer depend on the order of the search)
+        total = kernels.weigh(mass.ravel(), ll.ravel(), LIVE * float(mass.max()), w)
         post = shifted.with_probs(w.reshape(mass.shape) if total > 0 else mass)
         if wrt.kind == "reorient":
             post = reorient(post, wrt.rotation, self.model.params.transition, self.model.com)
         return post
 
+    def expand(self, belief: BeliefGrid, m: np.ndarray, to_world: np.ndarray, wrt: WRTConfig):
+        """``wrt``'s kept branches at the node, the belief shifted to its e₀-frame, and the map
+        from that frame to the world."""
+        kept, shifted = self.branches(belief, m, wrt)
+        e0 = self.model.omegas[wrt.name].table.e0
+        # a pose w' of the e₀-frame is the pose (to_world·m·e₀⁻¹)·w' of the world
+        return kept, shifted, pose.compose(pose.compose(to_world, m), pose.inverse(e0))
+
+    def branch_value(self, shifted: BeliefGrid, child_to_world: np.ndarray, wrt: WRTConfig, br: Branch,
+                     depth: int, record: bool) -> None:
+        """Value ``br`` (sets ``br.value`` and, when recording, ``br.child``): the leaf value of
+        its belief at depth 1, else the best action's value below it."""
+        with self._count:
+            self.nodes += 1
+        try:
+            child = self.branch_belief(shifted, wrt, br)
+            cm = child.mls(self.model.params.belief)
+        except EmptyBeliefError:
+            br.value = 0.0
+            return
+        if depth <= 1:
+            br.value = self.leaf_value(child, cm, child_to_world)
+        else:
+            br.value, sub = self.value(child, cm, child_to_world, depth - 1, record)
+            if record:
+                br.child = sub
+
     def q_value(self, belief: BeliefGrid, m: np.ndarray, to_world: np.ndarray, wrt: WRTConfig,
                 depth: int, record: bool):
         """Expected value of ``wrt`` at the node (belief in a frame mapped to the world by
         ``to_world``, most likely state m in that frame), minus the action cost."""
-        kept, shifted = self.branches(belief, m, wrt)
-        total = sum(br.probability for br in kept)
-        if total <= 0:
-            return -self.model.params.search.action_cost, kept
-        e0 = self.model.omegas[wrt.name].table.e0
-        # a pose w' of the e₀-frame is the pose (to_world·m·e₀⁻¹)·w' of the world
-        child_to_world = pose.compose(pose.compose(to_world, m), pose.inverse(e0))
-        value = 0.0
+        kept, shifted, child_to_world = self.expand(belief, m, to_world, wrt)
         for br in kept:
-            self.nodes += 1
-            try:
-                child = self.branch_belief(shifted, wrt, br)
-                cm = child.mls(self.model.params.belief)
-            except EmptyBeliefError:
-                br.value = 0.0
-                continue
-            if depth <= 1:
-                br.value = self.leaf_value(child, cm, child_to_world)
-            else:
-                br.value, sub = self.value(child, cm, child_to_world, depth - 1, record)
-                if record:
-                    br.child = sub
-            value += br.probability / total * br.value
-        return value - self.model.params.search.action_cost, kept
+            self.branch_value(shifted, child_to_world, wrt, br, depth, record)
+        return self.q_of(kept), kept
+
+    def q_of(self, kept: list[Branch]) -> float:
+        """The branches' probability-weighted value (renormalised over the kept ones) − cost."""
+        total = sum(br.probability for br in kept)
+        value = sum(br.probability / total * br.value for br in kept) if total > 0 else 0.0
+        return value - self.model.params.search.action_cost
 
     def value(self, belief: BeliefGrid, m: np.ndarray, to_world: np.ndarray, depth: int, record: bool = False):
         e_world = pose.compose(to_world, m)
@@ -235,18 +253,34 @@ class ForwardSearch:
     # --- the verb -----------------------------------------------------------------------
 
     def decide(self, belief: BeliefGrid):
+        """The best WRT at ``belief`` and the search's record. The root's branches are valued
+        on ``search.threads`` threads: the compiled kernels release the GIL, every cache the
+        branches share memoises a deterministic function, and each branch writes only its own
+        record, so the answer does not depend on the thread count or the scheduling."""
         t0 = time.perf_counter()
         self.nodes = 0
         e = belief.mls(self.model.params.belief)
         identity = np.zeros(3)
+        roots = [(wrt, *self.expand(belief, e, identity, wrt)) for wrt in self.candidates(e)]
+        jobs = [(shifted, to_world, wrt, br, self.horizon, True) for wrt, kept, shifted, to_world in roots
+                for br in kept]
+        # at H = 1 the root's branches are leaves, each too small to pay for a thread hand-off
+        threads = self.model.params.search.threads if self.horizon > 1 and len(jobs) > 1 else 1
+        if threads > 1:
+            with ThreadPoolExecutor(threads) as pool:
+                for done in [pool.submit(self.branch_value, *job) for job in jobs]:
+                    done.result()  # re-raises a branch's error here
+        else:
+            for job in jobs:
+                self.branch_value(*job)
         values, branches, tree = {}, {}, {"mls": e.tolist(), "actions": {}}
-        for wrt in self.candidates(e):
-            q, kept = self.q_value(belief, e, identity, wrt, self.horizon, record=True)
+        for wrt, kept, _, _ in roots:
+            q = self.q_of(kept)
             values[wrt.name] = q
             branches[wrt.name] = [br.probability for br in kept]
             tree["actions"][wrt.name] = _tree_entry(q, kept)
         info = {"values": values, "branches": branches, "tree": tree, "nodes": self.nodes, "mls": e.tolist(),
-                "horizon": self.horizon}
+                "horizon": self.horizon, "threads": threads}
         action = max(values, key=values.get) if values else None
         info["seconds"] = time.perf_counter() - t0
         return action, info

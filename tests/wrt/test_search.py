@@ -106,3 +106,18 @@ def test_on_line_pruning_keeps_the_likeliest_branches_up_to_half(tiny):
     probs = [br.probability for br in kept]
     assert probs == sorted(probs, reverse=True)
     assert sum(probs) >= 0.5 and sum(probs[:-1]) < 0.5
+
+
+def test_threads_do_not_change_the_answer(tiny):
+    """The root's branches valued on several threads give the very tree one thread gives."""
+    belief = BeliefGrid.gaussian([0.01, -0.005, 0.05], SIGMA, GRID)
+    infos = []
+    for threads in (1, 3):
+        params = tiny.params.model_copy(update={"search": tiny.params.search.model_copy(update={"threads": threads})})
+        model = PlanningModel(tiny.object, tiny.hand, tiny.sdf, tiny.omegas, params, tiny.feasible)
+        action, info = ForwardSearch(model, horizon=2).decide(belief)
+        infos.append((action, info))
+    (a1, one), (a3, three) = infos
+    assert one["threads"] == 1 and three["threads"] == 3
+    assert a1 == a3 and one["nodes"] == three["nodes"] > len(one["values"])
+    assert one["values"] == three["values"] and one["tree"] == three["tree"]
