@@ -36,12 +36,14 @@ def bench_precompute_cmd(
 @bench_app.command("plan")
 def bench_plan_cmd(
     object_name: str = typer.Option("powerdrill", "--object"),
+    threads: int = typer.Option(None, "--threads", min=1, max=64,
+                                help="Threads valuing the root's branches (default: planner.yaml search.threads)."),
     json_out: bool = typer.Option(False, "--json"),
 ) -> None:
     """First-action planning time at H = 1, 2, 3 and one full belief update (high uncertainty)."""
     from ..experiments.bench import bench_plan
 
-    result = bench_plan(object_name, "high")
+    result = bench_plan(object_name, "high", threads=threads)
     emit_json(result) if json_out else _show("rrg bench plan", result)
 
 

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
 
 from ..core.object_config import load_object
+from ..core.planner_config import load_planner
 from ..geometry import sweep
 from ..geometry.hand import hand_points
 from ..wrt.omega import compute_omega, grid_poses
@@ -67,11 +69,13 @@ def bench_precompute(object_name: str = "powerdrill", wrt_name: str | None = Non
     }
 
 
-def bench_plan(object_name: str = "powerdrill", level: str = "high", true_offset=(0.02, -0.01, 0.1)) -> dict:
+def bench_plan(object_name: str = "powerdrill", level: str = "high", true_offset=(0.02, -0.01, 0.1),
+               threads: int | None = None) -> dict:
     """First-action search time at H = 1, 2, 3 from the initial belief (cold planner caches each
     time, best of three runs for H = 1, 2; :func:`planning_model` has loaded the compiled
     kernels), and one full belief update —
-    swept path, contacts, transition — with a simulated observation."""
+    swept path, contacts, transition — with a simulated observation. ``threads``: the search's
+    thread count (default: planner.yaml's)."""
     from ..backends.geometric import GeometricBackend
     from ..wrt.belief import BeliefGrid
     from ..wrt.likelihood import observation_loglik
@@ -80,9 +84,13 @@ def bench_plan(object_name: str = "powerdrill", level: str = "high", true_offset
     from ..wrt.update import update
 
     cfg = load_object(object_name)
-    model = planning_model(cfg, level)
+    params = load_planner()
+    if threads is not None:
+        params = params.model_copy(update={"search": params.search.model_copy(update={"threads": threads})})
+    model = planning_model(cfg, level, params)
     belief = BeliefGrid.from_preset(cfg, level)
-    out: dict = {"object": cfg.name, "cells": belief.cells, "wrts": len(cfg.wrts)}
+    out: dict = {"object": cfg.name, "cells": belief.cells, "wrts": len(cfg.wrts), "threads": params.search.threads,
+                 "cores": os.cpu_count()}
     for h, repeats in ((1, 3), (2, 3), (3, 1)):
         seconds = []
         for _ in range(repeats):  # the best of a few runs, each from cold planner caches
