@@ -7,8 +7,9 @@ Two bounds on the optimal value V*:
   corner backups), whose max_a Q_a·b is itself an upper bound (HSVI2's FIB "corners"), plus
   belief points with per-action values read by a sawtooth over that bound (see :class:`_Upper`).
 
-Trials go depth first from b₀: at each belief take the action with the best upper Q and the
-observation with the largest probability-weighted excess gap, stop when the gap at depth t is
+Trials go depth first from b₀: at each belief take the action with the best upper Q and draw
+the observation with probability ∝ its child's probability-weighted gap (BRTDP's choice; HSVI's
+largest excess gap is an option), stop when the gap at depth t is
 below ζ·gap(b₀)·γ^(−t) (HSVI2's adaptive precision, never below ε), and back up both bounds on
 the way down and back. An upper backup at b also solves for b's own value where b's children
 contain b (self-loops, :meth:`_Backup.self_consistent`). Between trials a share of the time
@@ -710,8 +711,9 @@ def _load_kernels() -> None:
 
 def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                max_depth: int = 1000, start: np.ndarray | None = None,
-               prune_every: int = 200, sweep: bool = True, self_loop: bool = True, zeta: float = 0.95,
-               eps_support: bool = False, batch: float = 0.3, batch_size: int = 1000) -> HSVIResult:
+               prune_every: int = 200, sweep: bool = True, self_loop: bool = True, zeta: float = 0.6,
+               eps_support: bool = False, batch: float = 0.3, batch_size: int = 1000,
+               select: str = "sample", seed: int = 0) -> HSVIResult:
     """Run HSVI on ``model`` from ``start`` (default ``model.start``) until gap ≤ ε or timeout (s).
 
     ``prune_every``: backups between passive prunings of Γ against the visited beliefs;
@@ -721,7 +723,9 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     (:class:`_Upper`; valid, but on the box it costs more time than it gains);
     ``batch``: the share of the time spent, between trials, on batch lower backups (PBVI-style)
     over the greedy policy's belief tree from b₀ (at most ``batch_size`` beliefs); halved after
-    each sweep that does not raise V̲(b₀).
+    each sweep that does not raise V̲(b₀); ``select``: "sample" draws each trial's observation
+    with probability ∝ its child's width (seeded by ``seed``), "hsvi" takes the argmax of
+    HSVI's excess width; ``zeta``: the share of the root gap each trial aims to leave.
     """
     _load_kernels()
     t0 = time.perf_counter()
@@ -729,6 +733,8 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     if not 0 < gamma < 1:
         raise ModelError(f"HSVI needs a discount strictly between 0 and 1, the model has {gamma}; "
                          f"set 'discount:' below 1.")
+    if select not in ("sample", "hsvi"):
+        raise ModelError(f"HSVI's observation choice is 'sample' or 'hsvi', not {select!r}.")
     T, R, O = model.T, model.R, model.O
     A, S, _ = T.shape
     b0 = np.asarray(model.start if start is None else start, float)
@@ -804,6 +810,7 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     history = []
     trials = 0
     depths = []
+    rng = np.random.default_rng(seed)
     lo0, up0 = lower.values(b0[None])[0], upper.values(b0[None])[0]
     # at least one trial, so that the history always has the bounds after the initialisation
     while trials == 0 or (up0 - lo0 > epsilon and time.perf_counter() - t0 < timeout):
@@ -828,8 +835,20 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
             if len(zs) == 0:
                 break
             # the children's widths are pz·gap(τ(b,a,z)) (the bounds are homogeneous)
-            excess = (ub[a, zs] - lb[a, zs]) - pz[a, zs] * target * gamma ** (-(depth + 1))
-            z = zs[int(np.argmax(excess))]
+            width = ub[a, zs] - lb[a, zs]
+            if select == "sample" and width.max() > 0:
+                # BRTDP-style (McMahan, Likhachev & Gordon 2005): draw z with probability ∝
+                # its width, its share of the gap at b. HSVI's argmax of the excess width
+                # pz·(gap − target·γ^−(t+1)) passes over the likely children once their gap is
+                # under the (growing) threshold, and on the box then follows observations of
+                # probability ~1e-2 down to depth 40 (trial leaves reached with probability
+                # 1e-30..1e-60), while most of b₀'s gap is spread over ~10³ beliefs at depths
+                # 3–6; sampling visits them in proportion to what they hold.
+                w = np.maximum(width, 0.0)
+                z = zs[int(rng.choice(len(zs), p=w / w.sum()))]
+            else:
+                excess = width - pz[a, zs] * target * gamma ** (-(depth + 1))
+                z = zs[int(np.argmax(excess))]
             b = ev["P"][a, z] / pz[a, z]
         depths.append(len(path))
         trail.extend(path)

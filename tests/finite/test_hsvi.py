@@ -16,7 +16,8 @@ SLACK = 1e-6
 
 
 @pytest.mark.parametrize("name", ["tiger.pomdp", "chain2.pomdp"])
-@pytest.mark.parametrize("opts", [{}, {"batch": 0.0}, {"batch": 0.6, "eps_support": True}])
+@pytest.mark.parametrize("opts", [{}, {"batch": 0.0}, {"batch": 0.6, "eps_support": True},
+                                  {"select": "hsvi", "zeta": 0.95}, {"seed": 7, "zeta": 0.3}])
 def test_bounds_bracket_the_exact_value(name, opts):
     m = read_pomdp(DATA / name)
     exact = exact_value_at(exact_values(m.T, m.O, m.R, m.discount), m.start)
