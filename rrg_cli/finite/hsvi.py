@@ -713,11 +713,13 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                max_depth: int = 1000, start: np.ndarray | None = None,
                prune_every: int = 200, sweep: bool = True, self_loop: bool = True, zeta: float = 0.6,
                eps_support: bool = False, batch: float = 0.3, batch_size: int = 1000,
-               select: str = "sample", seed: int = 0) -> HSVIResult:
+               select: str = "sample", seed: int = 0, sweep_share: float = 0.1) -> HSVIResult:
     """Run HSVI on ``model`` from ``start`` (default ``model.start``) until gap ≤ ε or timeout (s).
 
     ``prune_every``: backups between passive prunings of Γ against the visited beliefs;
-    ``sweep``: corner backups of the upper vectors after each trial; ``self_loop``: solve each
+    ``sweep``: corner backups of the upper vectors after a trial, while they have taken at
+    most ``sweep_share`` of the time (one sweep reads ~10⁴ corner children: after every
+    short trial it took 22 % of the box's time); ``self_loop``: solve each
     upper backup for b's own value in its children (:meth:`_Backup.self_consistent`);
     ``eps_support``: the sawtooth also uses points whose support reaches beyond the belief's
     (:class:`_Upper`; valid, but on the box it costs more time than it gains);
@@ -748,6 +750,7 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     next_upper_prune = [256]  # prune the points whenever their number has grown by half
     trail: list[np.ndarray] = [b0]  # beliefs visited, the witnesses for pruning Γ
     batch_clock = [0.0]
+    sweep_clock = [0.0]
     share = [batch]  # halved after each sweep that does not raise V̲(b₀), reset when one does
 
     def batch_backups() -> None:
@@ -857,8 +860,10 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                 break
             update(bb)
         trials += 1
-        if corners is not None:
+        if corners is not None and sweep_clock[0] <= sweep_share * (time.perf_counter() - t0):
+            t = time.perf_counter()
             corners(upper)
+            sweep_clock[0] += time.perf_counter() - t
         if batch > 0 and batch_clock[0] < share[0] * (time.perf_counter() - t0) \
                 and time.perf_counter() - t0 < timeout:
             batch_backups()
