@@ -38,16 +38,17 @@ def register(app: typer.Typer) -> None:
     def solve_cmd(file: Path = typer.Argument(..., help="a Cassandra .pomdp file"),
                   timeout: float = typer.Option(10.0, "--timeout"),
                   epsilon: float = typer.Option(1e-3, "--epsilon"),
+                  seed: int = typer.Option(0, "--seed", help="seeds the observations HSVI's trials follow"),
                   json: bool = typer.Option(False, "--json")) -> None:
         """Solve any .pomdp file with HSVI."""
         from ..finite.hsvi import solve_hsvi
         from ..finite.pomdp_format import read_pomdp
 
         m = read_pomdp(file)
-        r = solve_hsvi(m, epsilon=epsilon, timeout=timeout)
+        r = solve_hsvi(m, epsilon=epsilon, timeout=timeout, seed=seed)
         S, A, Z = m.shape
         out = {"states": S, "actions": A, "observations": Z, "lower": r.lower, "upper": r.upper,
-               "seconds": r.seconds, "alpha_vectors": int(len(r.policy.vectors))}
+               "seconds": r.seconds, "alpha_vectors": int(len(r.policy.vectors)), "seed": seed}
         if json:
             emit_json(out)
         else:

@@ -27,12 +27,12 @@ def build_model(config_path: Path, seed: int = 0) -> dict:
     w = make_world(cfg)
     rng = np.random.default_rng(seed)  # the only random draws: the start configurations
     am = abstract_model(w, cfg, sample_clusters(w, cfg, rng))
-    res = solve_hsvi(am.pomdp, cfg.solver.epsilon, cfg.solver.timeout)
+    res = solve_hsvi(am.pomdp, cfg.solver.epsilon, cfg.solver.timeout, seed=seed)
     summary = {"abstract_states": int(len(am.codes)), "open_gripper_states": int(am.open_gripper.sum()),
                "clusters": am.n_clusters, "actions": len(am.pomdp.actions),
                "observations": len(am.pomdp.observations), "alpha_vectors": int(len(res.policy.vectors)),
                "lower": res.lower, "upper": res.upper, "hsvi_seconds": res.seconds, "seed": seed,
-               "rng": "numpy default_rng(seed): start x ~ U(workspace.x)"}
+               "rng": "numpy default_rng(seed): start x ~ U(workspace.x); HSVI's trial observations"}
     save_finite(path, key, cfg.model_dump(mode="json"), am.pomdp, res.policy, summary)
     write_pomdp(am.pomdp, path.with_suffix(".pomdp"))
     return {**summary, "artifact": str(path), "pomdp_file": str(path.with_suffix(".pomdp")), "cached": False}

@@ -12,7 +12,7 @@ SCHEMA_VERSIONS = {
     "omega": 1,
     "sdf": 1,
     "mesh": 1,
-    "finite": 1,
+    "finite": 2,  # 2: HSVI trials sample observations (seeded), corner sweeps time-shared
     "policy": 1,
     "collision": 1,
 }

@@ -40,7 +40,8 @@ def test_solve_tiger_json_keys_exactly(capsys):
     code, out, err = run(["solve", str(DATA / "tiger.pomdp"), "--timeout", "5", "--epsilon", "0.01", "--json"], capsys)
     assert code == 0
     data = json.loads(out)
-    assert list(data) == SOLVE_KEYS
+    assert list(data) == SOLVE_KEYS + ["seed"]  # the keys, then the seed of HSVI's trials
+    assert data["seed"] == 0
     assert (data["states"], data["actions"], data["observations"]) == (2, 3, 2)
     assert data["lower"] <= 19.37 + 0.01 and data["upper"] >= 19.37 - 0.01
     assert data["upper"] - data["lower"] <= 0.01
