@@ -137,12 +137,26 @@ def fib_upper(T: np.ndarray, O: np.ndarray, R: np.ndarray, gamma: float, Q: np.n
 # the bounds as objects over numpy arrays
 
 class _Lower:
-    """Γ: (n, S) alpha vectors and their actions; max_α α·b is a lower bound on V*."""
+    """Γ: (n, S) alpha vectors and their actions; max_α α·b is a lower bound on V*.
+
+    The vectors live in the first n rows of a buffer that doubles when full: trials add a
+    vector at almost every backup, and copying all of Γ each time cost a sixth of the box's run."""
 
     def __init__(self, vectors: np.ndarray, actions: np.ndarray):
-        self.V = vectors.copy()
-        self.act = actions.copy()
+        self._buf = np.array(vectors, float)
+        self._act = np.array(actions)
+        self._n = len(self._buf)
         self._Vt = None
+
+    @property
+    def V(self) -> np.ndarray:
+        """(n, S) the vectors (a view: valid until Γ changes)."""
+        return self._buf[: self._n]
+
+    @property
+    def act(self) -> np.ndarray:
+        """(n,) each vector's action."""
+        return self._act[: self._n]
 
     @property
     def Vt(self) -> np.ndarray:
@@ -156,11 +170,19 @@ class _Lower:
         return (B @ self.V.T).max(1)
 
     def add(self, alpha: np.ndarray, action: int) -> None:
-        if np.any(np.all(self.V >= alpha - 1e-12, axis=1)):
-            return  # dominated pointwise: adds nothing
-        keep = ~np.all(alpha >= self.V - 1e-12, axis=1)
-        self.V = np.vstack([self.V[keep], alpha])
-        self.act = np.append(self.act[keep], action)
+        """Add α unless a vector of Γ dominates it pointwise; drop the vectors α dominates."""
+        keep = np.empty(self._n, np.bool_)
+        if _dominance(self.V, alpha, 1e-12, keep):
+            return
+        if not keep.all():
+            k = int(keep.sum())
+            self._buf[:k], self._act[:k] = self.V[keep], self.act[keep]
+            self._n = k
+        if self._n == len(self._buf):
+            self._buf = np.concatenate([self._buf, np.empty_like(self._buf)])
+            self._act = np.concatenate([self._act, np.empty_like(self._act)])
+        self._buf[self._n], self._act[self._n] = alpha, action
+        self._n += 1
         self._Vt = None
 
     def prune(self, witnesses: np.ndarray) -> None:
@@ -170,8 +192,29 @@ class _Lower:
         beliefs the search has visited for speed at the ones it has.
         """
         best = np.unique((witnesses @ self.V.T).argmax(1))
-        self.V, self.act = self.V[best], self.act[best]
+        self._buf, self._act = self.V[best], self.act[best]
+        self._n = len(best)
         self._Vt = None
+
+
+@numba.njit(cache=True)
+def _dominance(V, alpha, tol, keep):  # pragma: no cover - compiled
+    """True if a row of V (n, S) is ≥ alpha − tol everywhere (alpha adds nothing); else fills
+    keep (n,) with whether each row survives alpha (is not ≤ alpha + tol everywhere)."""
+    n, S = V.shape
+    for i in range(n):
+        covers, covered = True, True
+        for s in range(S):
+            if V[i, s] < alpha[s] - tol:
+                covers = False
+            if alpha[s] < V[i, s] - tol:
+                covered = False
+            if not covers and not covered:
+                break
+        if covers:
+            return True
+        keep[i] = not covered
+    return False
 
 
 def _support_bits(mask: np.ndarray) -> np.ndarray:
@@ -299,40 +342,43 @@ def _pair_kernel(P, pbits, pidx, pn, base, gap, out):  # pragma: no cover - comp
             out[i, j] = best
 
 
-def _obs_lists(O: np.ndarray):
-    """O (A, S', Z) as per-(a, s') lists of its nonzero observations: ptr (A, S'+1), z, p."""
-    A, S, Z = O.shape
+def _sparse_rows(M: np.ndarray):
+    """M (A, S, K) as per-(a, s) lists of its nonzero entries: ptr (A, S+1) into flat column
+    indices (int64) and values — O's observations per (a, s'), T's successors per (a, s)."""
+    A, S, _ = M.shape
     ptr = np.zeros((A, S + 1), np.int64)
-    zs, ps = [], []
+    cols, vals = [], []
     for a in range(A):
-        s_idx, z_idx = np.nonzero(O[a] > 0)
+        s_idx, k_idx = np.nonzero(M[a] > 0)
         ptr[a, 1:] = np.cumsum(np.bincount(s_idx, minlength=S))
-        zs.append(z_idx)
-        ps.append(O[a][s_idx, z_idx])
+        cols.append(k_idx)
+        vals.append(M[a][s_idx, k_idx])
     # one flat list per action, offset by the previous actions' lengths
-    off = np.cumsum([0] + [len(z) for z in zs])
+    off = np.cumsum([0] + [len(k) for k in cols])
     ptr += off[:-1, None]
-    return ptr, np.concatenate(zs).astype(np.int64), np.concatenate(ps)
+    return ptr, np.concatenate(cols).astype(np.int64), np.concatenate(vals)
 
 
 @numba.njit(cache=True)
-def _lower_backup_kernel(B, T, R, gamma, optr, oz, op, Vt, alpha, act, value, lb):  # pragma: no cover
-    """Point-based backups of Γ at every row of B (m, S), exploiting sparse beliefs and O.
+def _lower_backup_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Vt, alpha, act, value, lb):  # pragma: no cover
+    """Point-based backups of Γ at every row of B (m, S), exploiting sparse beliefs, T and O.
 
-    T (A, S, S), R (A, S); optr/oz/op: O's nonzeros per (a, s') (:func:`_obs_lists`);
-    Vt (S, n) the vectors as columns. For b = B[j], c_a = b T_a, the child (a, z) scores
-    Σ_s' c_a(s') O[a, s', z] α_i(s') are accumulated over supp c_a only; with α_{a,z} the best
+    tptr/tt/tp: T's nonzeros per (a, s) (:func:`_sparse_rows`), R (A, S); optr/oz/op: O's
+    nonzeros per (a, s') (:func:`_sparse_rows`); Vt (S, n) the vectors as columns. For b = B[j],
+    c_a = b T_a, the child (a, z) scores Σ_s' c_a(s') O[a, s', z] α_i(s') are accumulated over
+    supp c_a only (a score row is cleared when its z is first reached); with α_{a,z} the best
     vector of each child (vector 0 where P(z | b, a) = 0: any choice keeps a lower bound),
     α_a = R_a + γ T_a Σ_z O[a, ·, z] α_{a,z} and the best a at b are written to alpha[j] (S,),
     act[j], value[j] = α·b; lb[j] (A, Z) gets the lower bound at each unnormalised child.
     """
     m, S = B.shape
-    A = T.shape[0]
+    A = R.shape[0]
     n = Vt.shape[1]
     Z = lb.shape[2]
     c = np.empty(S)
     sc = np.empty((Z, n))
     pz = np.empty(Z)
+    seen = np.empty(Z, np.bool_)
     best = np.empty(Z, np.int64)
     W = np.empty(S)
     cand = np.empty(S)
@@ -344,19 +390,22 @@ def _lower_backup_kernel(B, T, R, gamma, optr, oz, op, Vt, alpha, act, value, lb
             for s in range(S):
                 bs = B[j, s]
                 if bs > 0.0:
-                    for t in range(S):
-                        c[t] += bs * T[a, s, t]
+                    for e in range(tptr[a, s], tptr[a, s + 1]):
+                        c[tt[e]] += bs * tp[e]
             k = 0
             for t in range(S):
                 if c[t] > 0.0:
                     supp[k] = t
                     k += 1
-            sc[:, :] = 0.0
             pz[:] = 0.0
+            seen[:] = False
             for q in range(k):
                 t = supp[q]
                 for e in range(optr[a, t], optr[a, t + 1]):
                     z = oz[e]
+                    if not seen[z]:
+                        seen[z] = True
+                        sc[z, :] = 0.0
                     w = c[t] * op[e]
                     pz[z] += w
                     for i in range(n):
@@ -364,7 +413,7 @@ def _lower_backup_kernel(B, T, R, gamma, optr, oz, op, Vt, alpha, act, value, lb
             for z in range(Z):
                 best[z] = 0
                 lb[j, a, z] = 0.0
-                if pz[z] > 1e-15:
+                if seen[z] and pz[z] > 1e-15:
                     bi = 0
                     bv = sc[z, 0]
                     for i in range(1, n):
@@ -381,8 +430,8 @@ def _lower_backup_kernel(B, T, R, gamma, optr, oz, op, Vt, alpha, act, value, lb
             v = 0.0
             for s in range(S):
                 x = 0.0
-                for t in range(S):
-                    x += T[a, s, t] * W[t]
+                for e in range(tptr[a, s], tptr[a, s + 1]):
+                    x += tp[e] * W[tt[e]]
                 cand[s] = R[a, s] + gamma * x
                 v += cand[s] * B[j, s]
             if v > value[j]:
@@ -579,7 +628,8 @@ class _Backup:
         self.T, self.R, self.gamma = np.ascontiguousarray(T, float), np.ascontiguousarray(R, float), gamma
         self.Ot = np.ascontiguousarray(O.transpose(0, 2, 1))  # (A, Z, S')
         self.A, self.Z = O.shape[0], O.shape[2]
-        self.optr, self.oz, self.op = _obs_lists(O)
+        self.optr, self.oz, self.op = _sparse_rows(O)
+        self.tptr, self.tt, self.tp = _sparse_rows(self.T)
 
     def lower_backups(self, B: np.ndarray, lower: _Lower):
         """Point-based backups of Γ at the rows of B (m, S).
@@ -591,7 +641,7 @@ class _Backup:
         m, S = B.shape
         alpha, act = np.empty((m, S)), np.zeros(m, np.int64)
         value, lb = np.empty(m), np.empty((m, self.A, self.Z))
-        _lower_backup_kernel(B, self.T, self.R, float(self.gamma), self.optr, self.oz, self.op,
+        _lower_backup_kernel(B, self.tptr, self.tt, self.tp, self.R, float(self.gamma), self.optr, self.oz, self.op,
                              lower.Vt, alpha, act, value, lb)
         return alpha, act, value, lb
 
