@@ -762,7 +762,7 @@ def _load_kernels() -> None:
 def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                max_depth: int = 1000, start: np.ndarray | None = None,
                prune_every: int = 200, sweep: bool = True, self_loop: bool = True, zeta: float = 0.6,
-               eps_support: bool = False, batch: float = 0.3, batch_size: int = 1000,
+               eps_support: bool = False, batch: float = 0.1, batch_size: int = 1000,
                select: str = "sample", seed: int = 0, sweep_share: float = 0.1) -> HSVIResult:
     """Run HSVI on ``model`` from ``start`` (default ``model.start``) until gap ≤ ε or timeout (s).
 
@@ -775,9 +775,11 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     (:class:`_Upper`; valid, but on the box it costs more time than it gains);
     ``batch``: the share of the time spent, between trials, on batch lower backups (PBVI-style)
     over the greedy policy's belief tree from b₀ (at most ``batch_size`` beliefs); halved after
-    each sweep that does not raise V̲(b₀); ``select``: "sample" draws each trial's observation
-    with probability ∝ its child's width (seeded by ``seed``), "hsvi" takes the argmax of
-    HSVI's excess width; ``zeta``: the share of the root gap each trial aims to leave.
+    each sweep that does not raise V̲(b₀) (0.1: the lower bound is the tight side on the box,
+    whose gap at 10 s was 0.034–0.035 with 0.3 and 0.029–0.031 with 0.1); ``select``:
+    "sample" draws each trial's observation with probability ∝ its child's width (seeded by
+    ``seed``), "hsvi" takes the argmax of HSVI's excess width; ``zeta``: the share of the root
+    gap each trial aims to leave.
     """
     _load_kernels()
     t0 = time.perf_counter()
