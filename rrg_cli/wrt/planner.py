@@ -42,13 +42,11 @@ class FeasibilityCache:
         self.resolution = np.asarray(resolution, float)
         self.snap = snap
         self._memo: dict = {}
-        self.calls = 0
 
     def __call__(self, wrt: WRTConfig, e: np.ndarray) -> bool:
         cell = np.round(np.asarray(e, float) / self.resolution).astype(int)
         key = (wrt.name, *cell.tolist())
         if key not in self._memo:
-            self.calls += 1
             at = cell * self.resolution if self.snap else e
             self._memo[key] = bool(robot_feasible(self.robot, wrt, at).ok)
         return self._memo[key]
