@@ -323,6 +323,34 @@ def _sawtooth_kernel(X, xbits, P, pbits, pidx, pn, gap, C, cmin, out):  # pragma
 
 
 @numba.njit(cache=True)
+def _indexed_sawtooth_kernel(X, xbits, P, pbits, pidx, pn, gap, order, start, out):  # pragma: no cover
+    """The plain sawtooth of :func:`_sawtooth_kernel` (no ε-support) over candidate points only.
+
+    order/start: the useful points (some gap < 0) listed by key state, CSR style (the points
+    keyed to state s are order[start[s]:start[s+1]]). Each point is keyed to one state of its
+    own support, so a point whose support lies within x's is listed under one of x's states:
+    visiting the lists of supp x finds every contained point once, and only ~1 % of the points
+    are candidates on the box (against a containment test for every point).
+    """
+    m, A = out.shape
+    S = X.shape[1]
+    base = out.copy()
+    for j in range(m):
+        for s in range(S):
+            if X[j, s] <= 0.0:
+                continue
+            for ii in range(start[s], start[s + 1]):
+                i = order[ii]
+                if not _within(pbits[i], xbits[j]):
+                    continue
+                r = _least_ratio(X[j], P[i], pidx[i], pn[i])
+                for a in range(A):
+                    v = base[j, a] + r * gap[i, a]
+                    if v < out[j, a]:
+                        out[j, a] = v
+
+
+@numba.njit(cache=True)
 def _pair_kernel(P, pbits, pidx, pn, base, gap, out):  # pragma: no cover - compiled
     """out[i, j] = max_a (base[i, a] + r_j(b_i) min(gap[j, a], 0)) when supp b_j ⊆ supp b_i,
     else max_a base[i, a]: the bound at point i from the vectors and point j alone. P (k, S)."""
@@ -483,8 +511,11 @@ class _Upper:
         self.n = np.zeros(cap, np.int64)
         self.q = np.zeros((cap, A))
         self.qb = np.zeros((cap, A))
+        self.key = np.zeros(cap, np.int64)     # the state each point is listed under
+        self.count = np.zeros(S, np.int64)     # how many points have each state in their support
         self.k = 0
         self.index: dict[bytes, int] = {}
+        self._lists = None                     # (order, start) of the useful points, or None
 
     @property
     def v(self) -> np.ndarray:
@@ -496,9 +527,20 @@ class _Upper:
         B = np.ascontiguousarray(B, dtype=float)
         out = B @ self.Q.T
         k = self.k
-        if k:
+        if not k:
+            return out
+        gap = self.q[:k] - self.qb[:k]
+        if self.floor is None:
+            if self._lists is None:
+                useful = np.flatnonzero(gap.min(1) < 0.0)
+                keys = self.key[useful]
+                order = np.argsort(keys, kind="stable")
+                self._lists = (useful[order], np.searchsorted(keys[order], np.arange(len(self.count) + 1)))
+            _indexed_sawtooth_kernel(B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k],
+                                     self.n[:k], gap, *self._lists, out)
+        else:
             _sawtooth_kernel(B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k],
-                             self.n[:k], self.q[:k] - self.qb[:k], self.C, self.cmin, out)
+                             self.n[:k], gap, self.C, self.cmin, out)
         return out
 
     def values(self, B: np.ndarray) -> np.ndarray:
@@ -521,6 +563,7 @@ class _Upper:
         k = self.k
         self.qb[:k] = self.P[:k] @ self.Q.T
         self._penalties()
+        self._lists = None
 
     def add(self, b: np.ndarray, q: np.ndarray) -> bool:
         """Add the point (b, q) with q (A,) ≥ Q*(b, ·); True when the bound changed."""
@@ -540,12 +583,13 @@ class _Upper:
             new = np.minimum(self.q[j], q)
             if np.any(new < self.q[j] - 1e-12):
                 self.q[j] = new
+                self._lists = None
                 return True
             return False
         if q.max() >= self.values(b[None])[0] - 1e-12:
             return False  # no tighter than the interpolation already is
         if self.k == len(self.P):
-            for name in ("P", "bits", "idx", "n", "q", "qb"):
+            for name in ("P", "bits", "idx", "n", "q", "qb", "key"):
                 arr = getattr(self, name)
                 setattr(self, name, np.concatenate([arr, np.zeros_like(arr)]))
         i = self.k
@@ -560,7 +604,11 @@ class _Upper:
         self.n[i] = len(support)
         self.q[i] = q
         self.qb[i] = self.Q @ self.P[i]
+        # listed under its state shared with the fewest points so far: the lists stay short
+        self.key[i] = support[np.argmin(self.count[support])]
+        self.count[support] += 1
         self.k += 1
+        self._lists = None
         return True
 
     def lower_vectors(self, Qnew: np.ndarray) -> bool:
@@ -605,10 +653,12 @@ class _Upper:
                 kept[i] = True
         idx = np.flatnonzero(kept)
         n = len(idx)
-        for arr in (self.P, self.bits, self.idx, self.n, self.q, self.qb):
+        for arr in (self.P, self.bits, self.idx, self.n, self.q, self.qb, self.key):
             arr[:n] = arr[idx]
             arr[n:k] = 0
         self.k = n
+        self.count = (self.P[:n] > 1e-12).sum(0)
+        self._lists = None
         self.index = {np.round(self.P[i], 10).tobytes(): i for i in range(n)}
         return k - n
 
