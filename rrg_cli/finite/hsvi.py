@@ -21,6 +21,7 @@ or the time limit is reached; the result is an :class:`AlphaPolicy`.
 from __future__ import annotations
 
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numba
@@ -65,6 +66,7 @@ class HSVIResult:
     history: list = field(default_factory=list)  # (seconds, lower, upper) after each trial
     depths: list = field(default_factory=list)   # each trial's depth
     upper_bound: object = None                   # the final _Upper (for checks; not saved)
+    sweep_backups: int = 0                       # upper backups made by the sweeps
 
 
 # ---------------------------------------------------------------------------------------------
@@ -247,7 +249,7 @@ def _least_ratio(num, den, idx, n):  # pragma: no cover - compiled
     return r
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _sawtooth_kernel(X, xbits, P, pbits, pidx, pn, gap, C, cmin, out):  # pragma: no cover - compiled
     """out[j, a] ← min(out[j, a], the sawtooth terms of every point at x_j) (see :class:`_Upper`).
 
@@ -322,7 +324,7 @@ def _sawtooth_kernel(X, xbits, P, pbits, pidx, pn, gap, C, cmin, out):  # pragma
                         out[j, a] = v
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _indexed_sawtooth_kernel(X, xbits, P, pbits, pidx, pn, gap, order, start, out):  # pragma: no cover
     """The plain sawtooth of :func:`_sawtooth_kernel` (no ε-support) over candidate points only.
 
@@ -387,7 +389,7 @@ def _sparse_rows(M: np.ndarray):
     return ptr, np.concatenate(cols).astype(np.int64), np.concatenate(vals)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _lower_backup_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Vt, alpha, act, value, lb):  # pragma: no cover
     """Point-based backups of Γ at every row of B (m, S), exploiting sparse beliefs, T and O.
 
@@ -536,8 +538,15 @@ class _Upper:
                 keys = self.key[useful]
                 order = np.argsort(keys, kind="stable")
                 self._lists = (useful[order], np.searchsorted(keys[order], np.arange(len(self.count) + 1)))
-            _indexed_sawtooth_kernel(B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k],
-                                     self.n[:k], gap, *self._lists, out)
+            order, start = self._lists
+            # the lists pay when beliefs have small supports (the box); with wide ones
+            # (RockSample's rock beliefs) they would visit most points anyway, at more cost
+            if (B > 0).sum(0) @ np.diff(start) < 0.5 * len(B) * len(order):
+                _indexed_sawtooth_kernel(B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k],
+                                         self.n[:k], gap, order, start, out)
+            else:
+                _sawtooth_kernel(B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k],
+                                 self.n[:k], gap, self.C, self.cmin, out)
         else:
             _sawtooth_kernel(B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k],
                              self.n[:k], gap, self.C, self.cmin, out)
@@ -565,8 +574,9 @@ class _Upper:
         self._penalties()
         self._lists = None
 
-    def add(self, b: np.ndarray, q: np.ndarray) -> bool:
-        """Add the point (b, q) with q (A,) ≥ Q*(b, ·); True when the bound changed."""
+    def add(self, b: np.ndarray, q: np.ndarray, check: bool = True) -> bool:
+        """Add the point (b, q) with q (A,) ≥ Q*(b, ·); True when the bound changed (``check``:
+        skip a new point that is no tighter than the interpolation, False when known to be)."""
         q = np.asarray(q, float)
         support = np.flatnonzero(b > 1e-12)
         if len(support) == 1:  # a corner: Q*(e_s, a) ≤ q[a] tightens the vectors directly
@@ -586,7 +596,7 @@ class _Upper:
                 self._lists = None
                 return True
             return False
-        if q.max() >= self.values(b[None])[0] - 1e-12:
+        if check and q.max() >= self.values(b[None])[0] - 1e-12:
             return False  # no tighter than the interpolation already is
         if self.k == len(self.P):
             for name in ("P", "bits", "idx", "n", "q", "qb", "key"):
@@ -610,6 +620,12 @@ class _Upper:
         self.k += 1
         self._lists = None
         return True
+
+    def add_many(self, B: np.ndarray, Qv: np.ndarray) -> int:
+        """Add the points (B[j], Qv[j]) (m, S), (m, A) that are tighter than the bound before any
+        of them is added (a point that was not cannot become so); returns how many were."""
+        tight = Qv.max(1) < self.values(B) - 1e-12
+        return sum(self.add(b, q, check=False) for b, q in zip(B[tight], Qv[tight]))
 
     def lower_vectors(self, Qnew: np.ndarray) -> bool:
         """Q ← min(Q, Qnew) for Qnew (A, S) with Qnew[a, s] ≥ Q*(e_s, a); True when it changed."""
@@ -691,9 +707,46 @@ class _Backup:
         m, S = B.shape
         alpha, act = np.empty((m, S)), np.zeros(m, np.int64)
         value, lb = np.empty(m), np.empty((m, self.A, self.Z))
-        _lower_backup_kernel(B, self.tptr, self.tt, self.tp, self.R, float(self.gamma), self.optr, self.oz, self.op,
-                             lower.Vt, alpha, act, value, lb)
+        Vt = lower.Vt
+
+        def rows(lo, hi):
+            _lower_backup_kernel(B[lo:hi], self.tptr, self.tt, self.tp, self.R, float(self.gamma), self.optr,
+                                 self.oz, self.op, Vt, alpha[lo:hi], act[lo:hi], value[lo:hi], lb[lo:hi])
+
+        if m < 16:  # a thread hand-off costs more than a few beliefs' backups
+            rows(0, m)
+        else:       # the kernel releases the GIL: half the rows on each core
+            list(_POOL.map(rows, (0, m // 2), (m // 2, m)))
         return alpha, act, value, lb
+
+    def upper_q(self, B: np.ndarray, upper: _Upper, reach: np.ndarray | None = None, thr: float = 0.0,
+                chunk: int = 128):
+        """Upper Q-values (m, A) at the rows of B (m, S) from their children's current bounds.
+
+        With ``reach`` (m,), also the children of each row's greedy action reached with
+        probability reach·P(z | b, a) ≥ thr: their beliefs (n, S), normalised, and reaches (n,).
+        Rows go ``chunk`` at a time on two threads (the sawtooth kernel releases the GIL); only
+        the live (a, j, z) are built, ~30 of the A·Z per belief.
+        """
+        def part(lo):
+            Bc = B[lo: lo + chunk]
+            C = np.einsum("ms,ast->amt", Bc, self.T)                # (A, mc, S) successors
+            pz = np.einsum("amt,azt->amz", C, self.Ot)              # (A, mc, Z)
+            a, j, z = np.nonzero(pz > 1e-15)
+            X = C[a, j] * self.Ot[a, z]
+            q = Bc @ self.R.T                                       # (mc, A)
+            np.add.at(q, (j, a), self.gamma * upper.values(X))
+            if reach is None:
+                return q, None, None
+            p = pz[a, j, z]
+            pick = np.flatnonzero((a == q.argmax(1)[j]) & (reach[lo + j] * p >= thr))
+            return q, X[pick] / p[pick, None], reach[lo + j[pick]] * p[pick]
+
+        parts = list(_POOL.map(part, range(0, len(B), chunk)))
+        q = np.concatenate([p[0] for p in parts])
+        if reach is None:
+            return q
+        return q, np.concatenate([p[1] for p in parts]), np.concatenate([p[2] for p in parts])
 
     def children(self, b: np.ndarray):
         """(A, Z, S) unnormalised children and their (A, Z) probabilities."""
@@ -790,6 +843,7 @@ class _CornerSweep:
 
 
 _KERNELS_LOADED = False
+_POOL = ThreadPoolExecutor(2)  # the sweeps' chunks: this machine's two cores
 
 
 def _load_kernels() -> None:
@@ -813,7 +867,9 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                max_depth: int = 1000, start: np.ndarray | None = None,
                prune_every: int = 200, sweep: bool = True, self_loop: bool = True, zeta: float = 0.6,
                eps_support: bool = False, batch: float = 0.1, batch_size: int = 1000,
-               select: str = "sample", seed: int = 0, sweep_share: float = 0.1) -> HSVIResult:
+               select: str = "sample", seed: int = 0, sweep_share: float = 0.1, sweeps: float = 0.35,
+               sweep_start: float = 0.2, corner_reach: float = 1e-2, max_sweep: int = 20_000,
+               corner_lower: bool = True, corner_depth: int = 8) -> HSVIResult:
     """Run HSVI on ``model`` from ``start`` (default ``model.start``) until gap ≤ ε or timeout (s).
 
     ``prune_every``: backups between passive prunings of Γ against the visited beliefs;
@@ -829,7 +885,11 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     whose gap at 10 s was 0.034–0.035 with 0.3 and 0.029–0.031 with 0.1); ``select``:
     "sample" draws each trial's observation with probability ∝ its child's width (seeded by
     ``seed``), "hsvi" takes the argmax of HSVI's excess width; ``zeta``: the share of the root
-    gap each trial aims to leave.
+    gap each trial aims to leave; ``sweeps``: the share of the time, after the first
+    ``sweep_start`` of it, spent on rounds of upper sweeps (one from every corner e_s over the
+    beliefs its greedy policy reaches with probability ≥ ``corner_reach``, with lower backups if
+    ``corner_lower``; then one from b₀, 10× deeper in reach every two rounds; at most
+    ``max_sweep`` beliefs each).
     """
     _load_kernels()
     t0 = time.perf_counter()
@@ -848,11 +908,14 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     upper = _Upper(Q, worst_lower(T, R, gamma) if eps_support else None)
     bk = _Backup(T, O, R, gamma)
     corners = _CornerSweep(T, O, R, gamma) if sweep else None
-    counts = {"backups": 0, "pruned_points": 0, "batch_backups": 0}
+    counts = {"backups": 0, "pruned_points": 0, "batch_backups": 0, "sweep_backups": 0}
     next_upper_prune = [256]  # prune the points whenever their number has grown by half
     trail: list[np.ndarray] = [b0]  # beliefs visited, the witnesses for pruning Γ
     batch_clock = [0.0]
     sweep_clock = [0.0]
+    sweeps_clock = [0.0]
+    sweep_share_now = [sweeps]
+    sweep_reach = [corner_reach, 1e-3]  # from the corners, from b₀
     share = [batch]  # halved after each sweep that does not raise V̲(b₀), reset when one does
 
     def batch_backups() -> None:
@@ -893,6 +956,55 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         batch_clock[0] += time.perf_counter() - t
         gained = lower.values(b0[None])[0] > lo_before + 1e-9
         share[0] = batch if gained else share[0] / 2
+
+    def upper_sweep(roots: np.ndarray, thr: float, limit: int, lower_too: bool, deadline: float,
+                    grow: float, depth: int) -> None:
+        """Upper backups over the belief tree of the upper bound's greedy policy from each row of
+        roots (m, S): the beliefs reached with probability ≥ thr (at most ``limit``), deepest
+        level first, batched by level.
+
+        The trials leave most of b₀'s gap in ~10⁴ beliefs reached with probability 1e-6..1e-3 whose
+        bounds are read from the points around them and are looser than one backup would make
+        them; behind those, in the fully known states' bounds (mean gap 0.28 on the box after 10 s),
+        which every unvisited belief's bound is built from. Sweeping from b₀ and from every corner
+        e_s backs each of those beliefs up once, in an order that carries the values up in one go.
+        The tree stops growing after ``grow`` seconds or a quarter of the time to ``deadline``
+        (backing it up reads every belief's children again and adds points: about twice the
+        time); the backups stop at ``deadline``.
+        """
+        now = time.perf_counter()
+        grow_until = now + min((deadline - now) / 4, grow)
+        levels, reach, total = [roots], [np.ones(len(roots))], len(roots)
+        seen = {np.round(x, 10).tobytes() for x in roots}
+        while total < limit and len(levels) <= depth and time.perf_counter() < grow_until:
+            B, w = levels[-1], reach[-1]
+            _, X, xw = bk.upper_q(B, upper, w, thr)
+            kids, kw = [], []
+            for x, p in zip(X, xw):
+                key = np.round(x, 10).tobytes()
+                if key not in seen:
+                    seen.add(key)
+                    kids.append(x)
+                    kw.append(p)
+            if not kids:
+                break
+            kids = kids[: limit - total]
+            levels.append(np.array(kids))
+            reach.append(np.array(kw[: len(kids)]))
+            total += len(kids)
+        for B in reversed(levels):
+            if time.perf_counter() > deadline:
+                break
+            upper.add_many(B, bk.upper_q(B, upper))
+            counts["sweep_backups"] += len(B)
+            if lower_too:
+                before = lower.values(B)
+                alpha, act, value, _ = bk.lower_backups(B, lower)
+                for i in np.flatnonzero(value > before + 1e-12):
+                    lower.add(alpha[i], int(act[i]))
+        if upper.k >= next_upper_prune[0]:
+            counts["pruned_points"] += upper.prune()
+            next_upper_prune[0] = max(256, int(1.5 * upper.k))
 
     def update(b, ev=None, lo=None, up=None):
         """Back up both bounds at b (lo, up: the bounds there, when known); returns the upper
@@ -969,6 +1081,21 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         if batch > 0 and batch_clock[0] < share[0] * (time.perf_counter() - t0) \
                 and time.perf_counter() - t0 < timeout:
             batch_backups()
+        if sweeps > 0 and sweeps_clock[0] < sweep_share_now[0] * (time.perf_counter() - t0) \
+                and sweep_start * timeout < time.perf_counter() - t0 < timeout:
+            t = time.perf_counter()
+            gap_before = upper.values(b0[None])[0] - lower.values(b0[None])[0]
+            deadline = t0 + timeout
+            upper_sweep(np.eye(S), sweep_reach[0], max_sweep, corner_lower, deadline, timeout, corner_depth)  # every e_s
+            if corners is not None:
+                corners(upper)
+            upper_sweep(b0[None], sweep_reach[1], max_sweep, True, deadline, timeout, max_depth)
+            sweep_reach[1] /= np.sqrt(10.0)  # each round from b₀ reaches a little deeper
+            sweeps_clock[0] += time.perf_counter() - t
+            # a round that cuts b₀'s gap by less than a tenth halves the share (RockSample[4,4],
+            # whose gap is in its lower bound, went from 0.11–0.16 to 0.32 at 10 s at a fixed share)
+            gap_after = upper.values(b0[None])[0] - lower.values(b0[None])[0]
+            sweep_share_now[0] = sweeps if gap_after < 0.9 * gap_before else sweep_share_now[0] / 2
         lo0, up0 = lower.values(b0[None])[0], upper.values(b0[None])[0]
         history.append((time.perf_counter() - t0, float(lo0), float(up0)))
         if not path:
@@ -976,4 +1103,4 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     lo0, up0 = float(lower.values(b0[None])[0]), float(upper.values(b0[None])[0])
     policy = AlphaPolicy(lower.V.copy(), lower.act.copy(), tuple(model.actions))
     return HSVIResult(policy, lo0, up0, time.perf_counter() - t0, trials, counts["backups"],
-                      upper.k, bool(up0 - lo0 <= epsilon), history, depths, upper)
+                      upper.k, bool(up0 - lo0 <= epsilon), history, depths, upper, counts["sweep_backups"])

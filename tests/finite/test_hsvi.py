@@ -278,3 +278,46 @@ def test_lower_backup_kernel_matches_the_dense_formula():
         a = int(np.argmax(cand @ b))
         assert act[j] == a and np.allclose(alpha[j], cand[a]) and np.isclose(value[j], cand[a] @ b)
         assert np.allclose(lb[j], np.where(C.sum(-1) > 1e-15, scores.max(-1), 0.0))
+
+
+def test_sweeps_keep_the_bounds_around_the_exact_value():
+    """With ε = 0 the solver runs to its time limit; sweeps from the start (most of the time)
+    must leave lower ≤ V* ≤ upper at b₀ and the upper bound above V* at every belief."""
+    m = read_pomdp(DATA / "tiger.pomdp")
+    G = exact_values(m.T, m.O, m.R, m.discount)
+    res = solve_hsvi(m, epsilon=0.0, timeout=1.5, sweeps=0.9, sweep_start=0.0)
+    assert res.sweep_backups > 0
+    exact = exact_value_at(G, m.start)
+    assert res.lower - SLACK <= exact <= res.upper + SLACK
+    beliefs = np.stack([np.linspace(0, 1, 41)[::-1], np.linspace(0, 1, 41)], 1)
+    assert np.all(res.upper_bound.values(beliefs) >= (beliefs @ G.T).max(1) - SLACK)
+
+
+def test_batched_upper_q_matches_the_one_belief_backup():
+    """_Backup.upper_q (chunked, on threads) gives each belief's upper Q-values as evaluate does,
+    and the greedy children it returns are normalised children of the greedy action."""
+    from rrg_cli.finite.hsvi import _Backup, _Lower, _Upper
+
+    rng = np.random.default_rng(11)
+    A, S, Z, g = 3, 7, 4, 0.9
+    T = rng.dirichlet(np.ones(S), (A, S)) * (rng.random((A, S, S)) < 0.5)
+    T[..., 0] += 1e-3
+    T /= T.sum(-1, keepdims=True)
+    O = rng.dirichlet(np.ones(Z), (A, S)) * (rng.random((A, S, Z)) < 0.6)
+    O[..., 0] += 1e-3
+    O /= O.sum(-1, keepdims=True)
+    R = rng.uniform(-5, 5, (A, S))
+    up = _Upper(qmdp_upper(T, R, g))
+    for _ in range(20):
+        b = rng.dirichlet(np.ones(S)) * (rng.random(S) < 0.6)
+        if b.sum() > 0:
+            up.add(b / b.sum(), up.action_values((b / b.sum())[None])[0] - rng.uniform(0, 1, A))
+    bk = _Backup(T, O, R, g)
+    lower = _Lower(blind_lower(T, R, g), np.arange(A))
+    B = rng.dirichlet(np.ones(S), 300)                # 300 rows: three chunks, two threads
+    q, X, w = bk.upper_q(B, up, np.ones(len(B)), 0.0)
+    for j in range(0, 300, 37):
+        assert np.allclose(q[j], bk.evaluate(B[j], lower, up)["q_up"])
+    assert np.allclose(bk.upper_q(B, up), q)
+    assert np.allclose(X.sum(1), 1.0) and np.all(w > 0)
+    assert len(X) == sum(int((bk.children(B[j])[1][int(np.argmax(q[j]))] > 1e-15).sum()) for j in range(300))
