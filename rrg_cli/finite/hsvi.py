@@ -848,7 +848,9 @@ _POOL = ThreadPoolExecutor(2)  # the sweeps' chunks: this machine's two cores
 
 def _load_kernels() -> None:
     """Compile (first run on a machine, several seconds) or load (later runs) the numba kernels
-    by solving Tiger briefly, once per process, so that ``timeout`` times the search only."""
+    by solving Tiger briefly, sweeps included, and running the kernels that Tiger does not reach
+    (which sawtooth a call takes depends on its beliefs; pruning needs 256 points), once per process, so that ``timeout`` times the search
+    only: a cold first solve of the stepped block with 1 s spent it compiling (10 backups)."""
     global _KERNELS_LOADED
     if _KERNELS_LOADED:
         return
@@ -860,7 +862,15 @@ def _load_kernels() -> None:
     R = np.array([[-1.0, -1.0], [-100.0, 10.0], [10.0, -100.0]])
     tiger = POMDP(("left", "right"), ("listen", "open-left", "open-right"), ("left", "right"), T, O, R, 0.95,
                   np.array([0.5, 0.5]))
-    solve_hsvi(tiger, epsilon=1e-6, timeout=0.5)
+    up = solve_hsvi(tiger, epsilon=0.0, timeout=0.5, sweep_start=0.0).upper_bound
+    B = np.array([[0.3, 0.7]])
+    k = up.k
+    args = (B, _support_bits(B > 0), up.P[:k], up.bits[:k], up.idx[:k], up.n[:k], up.q[:k] - up.qb[:k])
+    up.values(B)
+    _indexed_sawtooth_kernel(*args, *up._lists, B @ up.Q.T)
+    _sawtooth_kernel(*args, up.C, up.cmin, B @ up.Q.T)
+    up.pair_values()                                     # the points' pruning (≥ 256 points)
+    _Lower(np.zeros((1, 2)), np.zeros(1, np.int64)).add(np.ones(2), 0)  # the dominance test
 
 
 def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
@@ -887,7 +897,8 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     ``seed``), "hsvi" takes the argmax of HSVI's excess width; ``zeta``: the share of the root
     gap each trial aims to leave; ``sweeps``: the share of the time, after the first
     ``sweep_start`` of it, spent on rounds of upper sweeps (one from every corner e_s over the
-    beliefs its greedy policy reaches with probability ≥ ``corner_reach``, with lower backups if
+    beliefs its greedy policy reaches with probability ≥ ``corner_reach`` within ``corner_depth``
+    steps, with lower backups if
     ``corner_lower``; then one from b₀, 10× deeper in reach every two rounds; at most
     ``max_sweep`` beliefs each).
     """
@@ -958,7 +969,7 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         share[0] = batch if gained else share[0] / 2
 
     def upper_sweep(roots: np.ndarray, thr: float, limit: int, lower_too: bool, deadline: float,
-                    grow: float, depth: int) -> None:
+                    depth: int) -> None:
         """Upper backups over the belief tree of the upper bound's greedy policy from each row of
         roots (m, S): the beliefs reached with probability ≥ thr (at most ``limit``), deepest
         level first, batched by level.
@@ -968,12 +979,11 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         them; behind those, in the fully known states' bounds (mean gap 0.28 on the box after 10 s),
         which every unvisited belief's bound is built from. Sweeping from b₀ and from every corner
         e_s backs each of those beliefs up once, in an order that carries the values up in one go.
-        The tree stops growing after ``grow`` seconds or a quarter of the time to ``deadline``
+        The tree stops growing at ``depth`` levels or after a quarter of the time to ``deadline``
         (backing it up reads every belief's children again and adds points: about twice the
         time); the backups stop at ``deadline``.
         """
-        now = time.perf_counter()
-        grow_until = now + min((deadline - now) / 4, grow)
+        grow_until = time.perf_counter() + (deadline - time.perf_counter()) / 4
         levels, reach, total = [roots], [np.ones(len(roots))], len(roots)
         seen = {np.round(x, 10).tobytes() for x in roots}
         while total < limit and len(levels) <= depth and time.perf_counter() < grow_until:
@@ -1086,14 +1096,14 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
             t = time.perf_counter()
             gap_before = upper.values(b0[None])[0] - lower.values(b0[None])[0]
             deadline = t0 + timeout
-            upper_sweep(np.eye(S), sweep_reach[0], max_sweep, corner_lower, deadline, timeout, corner_depth)  # every e_s
+            upper_sweep(np.eye(S), sweep_reach[0], max_sweep, corner_lower, deadline, corner_depth)  # every e_s
             if corners is not None:
                 corners(upper)
-            upper_sweep(b0[None], sweep_reach[1], max_sweep, True, deadline, timeout, max_depth)
+            upper_sweep(b0[None], sweep_reach[1], max_sweep, True, deadline, max_depth)
             sweep_reach[1] /= np.sqrt(10.0)  # each round from b₀ reaches a little deeper
             sweeps_clock[0] += time.perf_counter() - t
             # a round that cuts b₀'s gap by less than a tenth halves the share (RockSample[4,4],
-            # whose gap is in its lower bound, went from 0.11–0.16 to 0.32 at 10 s at a fixed share)
+            # whose gap is in its lower bound, went from 0.11–0.16 to 0.29–0.32 at 10 s at a fixed share)
             gap_after = upper.values(b0[None])[0] - lower.values(b0[None])[0]
             sweep_share_now[0] = sweeps if gap_after < 0.9 * gap_before else sweep_share_now[0] / 2
         lo0, up0 = lower.values(b0[None])[0], upper.values(b0[None])[0]
