@@ -532,6 +532,7 @@ class _Upper:
         if not k:
             return out
         gap = self.q[:k] - self.qb[:k]
+        args = (B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k], self.n[:k], gap)
         if self.floor is None:
             if self._lists is None:
                 useful = np.flatnonzero(gap.min(1) < 0.0)
@@ -542,14 +543,9 @@ class _Upper:
             # the lists pay when beliefs have small supports (the box); with wide ones
             # (RockSample's rock beliefs) they would visit most points anyway, at more cost
             if (B > 0).sum(0) @ np.diff(start) < 0.5 * len(B) * len(order):
-                _indexed_sawtooth_kernel(B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k],
-                                         self.n[:k], gap, order, start, out)
-            else:
-                _sawtooth_kernel(B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k],
-                                 self.n[:k], gap, self.C, self.cmin, out)
-        else:
-            _sawtooth_kernel(B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k],
-                             self.n[:k], gap, self.C, self.cmin, out)
+                _indexed_sawtooth_kernel(*args, order, start, out)
+                return out
+        _sawtooth_kernel(*args, self.C, self.cmin, out)
         return out
 
     def values(self, B: np.ndarray) -> np.ndarray:
@@ -735,7 +731,7 @@ class _Backup:
             a, j, z = np.nonzero(pz > 1e-15)
             X = C[a, j] * self.Ot[a, z]
             q = Bc @ self.R.T                                       # (mc, A)
-            np.add.at(q, (j, a), self.gamma * upper.values(X))
+            q += self.gamma * np.bincount(j * self.A + a, upper.values(X), minlength=q.size).reshape(q.shape)
             if reach is None:
                 return q, None, None
             p = pz[a, j, z]
@@ -847,10 +843,11 @@ _POOL = ThreadPoolExecutor(2)  # the sweeps' chunks: this machine's two cores
 
 
 def _load_kernels() -> None:
-    """Compile (first run on a machine, several seconds) or load (later runs) the numba kernels
-    by solving Tiger briefly, sweeps included, and running the kernels that Tiger does not reach
-    (which sawtooth a call takes depends on its beliefs; pruning needs 256 points), once per process, so that ``timeout`` times the search
-    only: a cold first solve of the stepped block with 1 s spent it compiling (10 backups)."""
+    """Compile (first run on a machine, several seconds) or load (later runs) the numba kernels,
+    once per process, so that ``timeout`` times the search only: solve Tiger briefly, sweeps
+    included, then run the kernels Tiger does not reach (which sawtooth a call takes depends on
+    its beliefs; pruning needs 256 points). A cold first 1-s solve of the stepped block had
+    spent its budget compiling (10 backups)."""
     global _KERNELS_LOADED
     if _KERNELS_LOADED:
         return
@@ -862,7 +859,7 @@ def _load_kernels() -> None:
     R = np.array([[-1.0, -1.0], [-100.0, 10.0], [10.0, -100.0]])
     tiger = POMDP(("left", "right"), ("listen", "open-left", "open-right"), ("left", "right"), T, O, R, 0.95,
                   np.array([0.5, 0.5]))
-    up = solve_hsvi(tiger, epsilon=0.0, timeout=0.5, sweep_start=0.0).upper_bound
+    up = solve_hsvi(tiger, epsilon=0.0, timeout=0.5, tree_start=0.0).upper_bound
     B = np.array([[0.3, 0.7]])
     k = up.k
     args = (B, _support_bits(B > 0), up.P[:k], up.bits[:k], up.idx[:k], up.n[:k], up.q[:k] - up.qb[:k])
@@ -877,8 +874,8 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                max_depth: int = 1000, start: np.ndarray | None = None,
                prune_every: int = 200, sweep: bool = True, self_loop: bool = True, zeta: float = 0.6,
                eps_support: bool = False, batch: float = 0.1, batch_size: int = 1000,
-               select: str = "sample", seed: int = 0, sweep_share: float = 0.1, sweeps: float = 0.35,
-               sweep_start: float = 0.2, corner_reach: float = 1e-2, max_sweep: int = 20_000,
+               select: str = "sample", seed: int = 0, sweep_share: float = 0.1, tree_sweeps: float = 0.35,
+               tree_start: float = 0.2, corner_reach: float = 1e-2, max_sweep: int = 20_000,
                corner_lower: bool = True, corner_depth: int = 8) -> HSVIResult:
     """Run HSVI on ``model`` from ``start`` (default ``model.start``) until gap ≤ ε or timeout (s).
 
@@ -891,12 +888,12 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     (:class:`_Upper`; valid, but on the box it costs more time than it gains);
     ``batch``: the share of the time spent, between trials, on batch lower backups (PBVI-style)
     over the greedy policy's belief tree from b₀ (at most ``batch_size`` beliefs); halved after
-    each sweep that does not raise V̲(b₀) (0.1: the lower bound is the tight side on the box,
-    whose gap at 10 s was 0.034–0.035 with 0.3 and 0.029–0.031 with 0.1); ``select``:
+    each sweep that does not raise V̲(b₀) (0.1: before the tree sweeps, when the lower bound was
+    the tight side on the box, its gap at 10 s was 0.034–0.035 with 0.3 and 0.029–0.031 with 0.1); ``select``:
     "sample" draws each trial's observation with probability ∝ its child's width (seeded by
     ``seed``), "hsvi" takes the argmax of HSVI's excess width; ``zeta``: the share of the root
-    gap each trial aims to leave; ``sweeps``: the share of the time, after the first
-    ``sweep_start`` of it, spent on rounds of upper sweeps (one from every corner e_s over the
+    gap each trial aims to leave; ``tree_sweeps``: the share of the time, after the first
+    ``tree_start`` of it, spent on rounds of upper sweeps over belief trees (one from every corner e_s over the
     beliefs its greedy policy reaches with probability ≥ ``corner_reach`` within ``corner_depth``
     steps, with lower backups if
     ``corner_lower``; then one from b₀, 10× deeper in reach every two rounds; at most
@@ -924,10 +921,23 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     trail: list[np.ndarray] = [b0]  # beliefs visited, the witnesses for pruning Γ
     batch_clock = [0.0]
     sweep_clock = [0.0]
-    sweeps_clock = [0.0]
-    sweep_share_now = [sweeps]
-    sweep_reach = [corner_reach, 1e-3]  # from the corners, from b₀
+    tree_clock = [0.0]
+    tree_share = [tree_sweeps]  # halved after each round that cuts b₀'s gap by under a tenth
+    b0_reach = [1e-3]           # the reach of the next round's sweep from b₀
     share = [batch]  # halved after each sweep that does not raise V̲(b₀), reset when one does
+
+    def lower_level(B: np.ndarray) -> None:
+        """Back Γ up at every row of B (m, S), adding the vectors that raise the bound there."""
+        before = lower.values(B)
+        alpha, act, value, _ = bk.lower_backups(B, lower)
+        for j in np.flatnonzero(value > before + 1e-12):
+            lower.add(alpha[j], int(act[j]))
+
+    def prune_points() -> None:
+        """Prune the upper points whenever their number has grown by half since the last time."""
+        if upper.k >= next_upper_prune[0]:
+            counts["pruned_points"] += upper.prune()
+            next_upper_prune[0] = max(256, int(1.5 * upper.k))
 
     def batch_backups() -> None:
         """Back Γ up over the belief tree of its own greedy policy from b₀ (the beliefs reached
@@ -957,10 +967,7 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
             reach.append(np.array(kw[: batch_size - total]))
             total += len(levels[-1])
         for B in reversed(levels):
-            before = lower.values(B)
-            alpha, act, value, _ = bk.lower_backups(B, lower)
-            for j in np.flatnonzero(value > before + 1e-12):
-                lower.add(alpha[j], int(act[j]))
+            lower_level(B)
             counts["batch_backups"] += len(B)
         if len(lower.V) > 4 * A:  # the sweep adds many vectors: keep those best somewhere reached
             lower.prune(np.vstack([np.vstack(levels), upper.points()]))
@@ -1008,13 +1015,8 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
             upper.add_many(B, bk.upper_q(B, upper))
             counts["sweep_backups"] += len(B)
             if lower_too:
-                before = lower.values(B)
-                alpha, act, value, _ = bk.lower_backups(B, lower)
-                for i in np.flatnonzero(value > before + 1e-12):
-                    lower.add(alpha[i], int(act[i]))
-        if upper.k >= next_upper_prune[0]:
-            counts["pruned_points"] += upper.prune()
-            next_upper_prune[0] = max(256, int(1.5 * upper.k))
+                lower_level(B)
+        prune_points()
 
     def update(b, ev=None, lo=None, up=None):
         """Back up both bounds at b (lo, up: the bounds there, when known); returns the upper
@@ -1027,9 +1029,7 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         if ev["v_lo"] > (lower.values(b[None])[0] if lo is None else lo) + 1e-12:
             lower.add(ev["alpha"], ev["a_lo"])
         counts["backups"] += 1
-        if upper.k >= next_upper_prune[0]:
-            counts["pruned_points"] += upper.prune()
-            next_upper_prune[0] = max(256, int(1.5 * upper.k))
+        prune_points()
         if counts["backups"] % prune_every == 0 and len(lower.V) > 4 * A:
             lower.prune(np.vstack([np.asarray(trail[-2000:]), upper.points()]))
         return q
@@ -1091,21 +1091,21 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         if batch > 0 and batch_clock[0] < share[0] * (time.perf_counter() - t0) \
                 and time.perf_counter() - t0 < timeout:
             batch_backups()
-        if sweeps > 0 and sweeps_clock[0] < sweep_share_now[0] * (time.perf_counter() - t0) \
-                and sweep_start * timeout < time.perf_counter() - t0 < timeout:
+        if tree_sweeps > 0 and tree_clock[0] < tree_share[0] * (time.perf_counter() - t0) \
+                and tree_start * timeout < time.perf_counter() - t0 < timeout:
             t = time.perf_counter()
             gap_before = upper.values(b0[None])[0] - lower.values(b0[None])[0]
             deadline = t0 + timeout
-            upper_sweep(np.eye(S), sweep_reach[0], max_sweep, corner_lower, deadline, corner_depth)  # every e_s
+            upper_sweep(np.eye(S), corner_reach, max_sweep, corner_lower, deadline, corner_depth)  # every e_s
             if corners is not None:
                 corners(upper)
-            upper_sweep(b0[None], sweep_reach[1], max_sweep, True, deadline, max_depth)
-            sweep_reach[1] /= np.sqrt(10.0)  # each round from b₀ reaches a little deeper
-            sweeps_clock[0] += time.perf_counter() - t
+            upper_sweep(b0[None], b0_reach[0], max_sweep, True, deadline, max_depth)
+            b0_reach[0] /= np.sqrt(10.0)  # each round from b₀ reaches a little deeper
+            tree_clock[0] += time.perf_counter() - t
             # a round that cuts b₀'s gap by less than a tenth halves the share (RockSample[4,4],
             # whose gap is in its lower bound, went from 0.11–0.16 to 0.29–0.32 at 10 s at a fixed share)
             gap_after = upper.values(b0[None])[0] - lower.values(b0[None])[0]
-            sweep_share_now[0] = sweeps if gap_after < 0.9 * gap_before else sweep_share_now[0] / 2
+            tree_share[0] = tree_sweeps if gap_after < 0.9 * gap_before else tree_share[0] / 2
         lo0, up0 = lower.values(b0[None])[0], upper.values(b0[None])[0]
         history.append((time.perf_counter() - t0, float(lo0), float(up0)))
         if not path:
