@@ -876,7 +876,7 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                eps_support: bool = False, batch: float = 0.1, batch_size: int = 1000,
                select: str = "sample", seed: int = 0, sweep_share: float = 0.1, tree_sweeps: float = 0.35,
                tree_start: float = 0.2, corner_reach: float = 1e-2, max_sweep: int = 20_000,
-               corner_lower: bool = True, corner_depth: int = 8) -> HSVIResult:
+               corner_lower: bool = False, corner_depth: int = 4) -> HSVIResult:
     """Run HSVI on ``model`` from ``start`` (default ``model.start``) until gap ≤ ε or timeout (s).
 
     ``prune_every``: backups between passive prunings of Γ against the visited beliefs;
@@ -993,9 +993,10 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         grow_until = time.perf_counter() + (deadline - time.perf_counter()) / 4
         levels, reach, total = [roots], [np.ones(len(roots))], len(roots)
         seen = {np.round(x, 10).tobytes() for x in roots}
+        deepest_q = None  # the deepest level's Q-values, when the growth computed them last
         while total < limit and len(levels) <= depth and time.perf_counter() < grow_until:
             B, w = levels[-1], reach[-1]
-            _, X, xw = bk.upper_q(B, upper, w, thr)
+            deepest_q, X, xw = bk.upper_q(B, upper, w, thr)
             kids, kw = [], []
             for x, p in zip(X, xw):
                 key = np.round(x, 10).tobytes()
@@ -1005,6 +1006,7 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                     kw.append(p)
             if not kids:
                 break
+            deepest_q = None
             kids = kids[: limit - total]
             levels.append(np.array(kids))
             reach.append(np.array(kw[: len(kids)]))
@@ -1012,7 +1014,9 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         for B in reversed(levels):
             if time.perf_counter() > deadline:
                 break
-            upper.add_many(B, bk.upper_q(B, upper))
+            # nothing has changed below the deepest level since its Q-values were computed
+            q = deepest_q if deepest_q is not None and B is levels[-1] else bk.upper_q(B, upper)
+            upper.add_many(B, q)
             counts["sweep_backups"] += len(B)
             if lower_too:
                 lower_level(B)
