@@ -353,23 +353,40 @@ def _indexed_sawtooth_kernel(X, xbits, P, pbits, pidx, pn, gap, order, start, ou
 
 
 @numba.njit(cache=True)
-def _pair_kernel(P, pbits, pidx, pn, base, gap, out):  # pragma: no cover - compiled
-    """out[i, j] = max_a (base[i, a] + r_j(b_i) min(gap[j, a], 0)) when supp b_j ⊆ supp b_i,
-    else max_a base[i, a]: the bound at point i from the vectors and point j alone. P (k, S)."""
+def _prune_kernel(P, pbits, pidx, pn, base, gap, order, start, visit, v, kept):  # pragma: no cover
+    """HSVI2's point pruning (:meth:`_Upper.prune`) without the (k, k) table of pair values.
+
+    Visiting the points in ``visit`` order, point i is dropped when some point j kept before it
+    bounds its belief as tightly: max_a (base[i, a] + r_j(b_i) min(gap[j, a], 0)) ≤ v[i] when
+    supp b_j ⊆ supp b_i, else max_a base[i, a] ≤ v[i]. P (k, S); base (k, A) = Q·b_i; v (k,) the
+    points' values; order/start list the useful points (as for :func:`_indexed_sawtooth_kernel`:
+    any other j gives max_a base[i, a]); kept (k,) False on entry, the survivors on exit.
+    """
     k, A = base.shape
-    for i in range(k):
+    nkept = 0
+    for i in visit:
         top = -np.inf
         for a in range(A):
             top = max(top, base[i, a])
-        for j in range(k):
-            out[i, j] = top
-            if not _within(pbits[j], pbits[i]):
-                continue
-            r = _least_ratio(P[i], P[j], pidx[j], pn[j])
-            best = -np.inf
-            for a in range(A):
-                best = max(best, base[i, a] + r * min(gap[j, a], 0.0))
-            out[i, j] = best
+        drop = nkept > 0 and top <= v[i] + 1e-12
+        p = 0
+        while not drop and p < pn[i]:
+            s = pidx[i, p]
+            p += 1
+            for jj in range(start[s], start[s + 1]):
+                j = order[jj]
+                if not kept[j] or not _within(pbits[j], pbits[i]):
+                    continue
+                r = _least_ratio(P[i], P[j], pidx[j], pn[j])
+                best = -np.inf
+                for a in range(A):
+                    best = max(best, base[i, a] + r * min(gap[j, a], 0.0))
+                if best <= v[i] + 1e-12:
+                    drop = True
+                    break
+        if not drop:
+            kept[i] = True
+            nkept += 1
 
 
 def _sparse_rows(M: np.ndarray):
@@ -534,12 +551,7 @@ class _Upper:
         gap = self.q[:k] - self.qb[:k]
         args = (B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k], self.n[:k], gap)
         if self.floor is None:
-            if self._lists is None:
-                useful = np.flatnonzero(gap.min(1) < 0.0)
-                keys = self.key[useful]
-                order = np.argsort(keys, kind="stable")
-                self._lists = (useful[order], np.searchsorted(keys[order], np.arange(len(self.count) + 1)))
-            order, start = self._lists
+            order, start = self._point_lists(gap)
             # the lists pay when beliefs have small supports (the box); with wide ones
             # (RockSample's rock beliefs) they would visit most points anyway, at more cost
             if (B > 0).sum(0) @ np.diff(start) < 0.5 * len(B) * len(order):
@@ -547,6 +559,16 @@ class _Upper:
                 return out
         _sawtooth_kernel(*args, self.C, self.cmin, out)
         return out
+
+    def _point_lists(self, gap: np.ndarray):
+        """(order, start): the useful points (gap (k, A) < 0 for some action) listed by key
+        state, CSR style; kept until the points or their values change."""
+        if self._lists is None:
+            useful = np.flatnonzero(gap.min(1) < 0.0)
+            keys = self.key[useful]
+            order = np.argsort(keys, kind="stable")
+            self._lists = (useful[order], np.searchsorted(keys[order], np.arange(len(self.count) + 1)))
+        return self._lists
 
     def values(self, B: np.ndarray) -> np.ndarray:
         """(m,) upper bound U at each row of B (m, S)."""
@@ -635,14 +657,6 @@ class _Upper:
     def points(self) -> np.ndarray:
         return self.P[: self.k]
 
-    def pair_values(self) -> np.ndarray:
-        """(k, k) bound at point i's belief from the vectors and point j alone."""
-        k = self.k
-        out = np.empty((k, k))
-        _pair_kernel(self.P[:k], self.bits[:k], self.idx[:k], self.n[:k], self.P[:k] @ self.Q.T,
-                     self.q[:k] - self.qb[:k], out)
-        return out
-
     def prune(self) -> int:
         """Drop points that the other kept points already bound as tightly at their own belief.
 
@@ -655,14 +669,12 @@ class _Upper:
         k = self.k
         if k < 2:
             return 0
-        U = self.pair_values()
-        np.fill_diagonal(U, np.inf)
         v = self.v
-        gain = v - (self.P[:k] @ self.Q.T).max(1)
+        base = self.P[:k] @ self.Q.T
+        gap = self.q[:k] - self.qb[:k]
         kept = np.zeros(k, bool)
-        for i in np.argsort(gain, kind="stable"):
-            if not (U[i, kept] <= v[i] + 1e-12).any():
-                kept[i] = True
+        _prune_kernel(self.P[:k], self.bits[:k], self.idx[:k], self.n[:k], base, gap, *self._point_lists(gap),
+                      np.argsort(v - base.max(1), kind="stable"), v, kept)
         idx = np.flatnonzero(kept)
         n = len(idx)
         for arr in (self.P, self.bits, self.idx, self.n, self.q, self.qb, self.key):
@@ -863,10 +875,9 @@ def _load_kernels() -> None:
     B = np.array([[0.3, 0.7]])
     k = up.k
     args = (B, _support_bits(B > 0), up.P[:k], up.bits[:k], up.idx[:k], up.n[:k], up.q[:k] - up.qb[:k])
-    up.values(B)
-    _indexed_sawtooth_kernel(*args, *up._lists, B @ up.Q.T)
+    _indexed_sawtooth_kernel(*args, *up._point_lists(args[-1]), B @ up.Q.T)
     _sawtooth_kernel(*args, up.C, up.cmin, B @ up.Q.T)
-    up.pair_values()                                     # the points' pruning (≥ 256 points)
+    up.prune()                                           # runs from 256 points on
     _Lower(np.zeros((1, 2)), np.zeros(1, np.int64)).add(np.ones(2), 0)  # the dominance test
 
 
@@ -1020,7 +1031,8 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
             counts["sweep_backups"] += len(B)
             if lower_too:
                 lower_level(B)
-        prune_points()
+        if time.perf_counter() < deadline:  # pruning thousands of new points is not free
+            prune_points()
 
     def update(b, ev=None, lo=None, up=None):
         """Back up both bounds at b (lo, up: the bounds there, when known); returns the upper

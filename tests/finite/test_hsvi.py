@@ -148,7 +148,7 @@ def test_self_consistent_backup_solves_a_self_loop_in_closed_form():
 
 def test_sawtooth_kernel_matches_the_formula():
     """U(x) = max_a min(Q_a·x, min_i Q_a·x + r_i(x)(q_i[a] − Q_a·b_i)) over contained points,
-    written out with numpy loops, against the compiled kernel (and the pair kernel)."""
+    written out with numpy loops, against the compiled kernel (and the pruning kernel)."""
     from rrg_cli.finite.hsvi import _Upper
 
     rng = np.random.default_rng(5)
@@ -177,15 +177,28 @@ def test_sawtooth_kernel_matches_the_formula():
 
     ref = np.array([reference(x) for x in X])
     assert np.allclose(up.action_values(X), ref)
-    pv = up.pair_values()
-    P = up.points()
-    for i in range(0, up.k, 7):
-        for j in range(up.k):
+    # pruning: mixtures of two points contain both; some are looser than what the two give
+    # there (to be dropped), some tighter (to be kept)
+    for t in range(20):
+        i, j = rng.choice(up.k, 2, replace=False)
+        x = 0.5 * up.P[i] + 0.5 * up.P[j]
+        up.add(x, up.action_values(x[None])[0] + (0.01 if t % 2 else -1.0), check=False)
+    P, k = up.points().copy(), up.k
+    pv = np.empty((k, k))  # the bound at point i from the vectors and point j alone
+    for i in range(k):
+        for j in range(k):
             s = P[j] > 0
             contained = np.all(P[i][s] > 0)
             r = np.min(P[i][s] / P[j][s]) if contained else 0.0
-            want = np.max(Q @ P[i] + r * np.minimum(up.q[j] - Q @ P[j], 0.0))
-            assert abs(pv[i, j] - want) < 1e-9
+            pv[i, j] = np.max(Q @ P[i] + r * np.minimum(up.q[j] - Q @ P[j], 0.0))
+    np.fill_diagonal(pv, np.inf)
+    v = up.q[:k].max(1)
+    kept = np.zeros(k, bool)
+    for i in np.argsort(v - (P @ Q.T).max(1), kind="stable"):
+        kept[i] = not (pv[i, kept] <= v[i] + 1e-12).any()
+    assert 0 < kept.sum() < k
+    assert up.prune() == k - kept.sum()
+    assert {r.tobytes() for r in up.points()} == {r.tobytes() for r in P[kept]}
 
 
 def test_eps_support_sawtooth_matches_the_formula_and_only_tightens():
