@@ -352,6 +352,102 @@ def _indexed_sawtooth_kernel(X, xbits, P, pbits, pidx, pn, gap, order, start, ou
                         out[j, a] = v
 
 
+@numba.njit(cache=True, nogil=True)
+def _upper_q_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Q, pbits, P, pidx, pn, gap, order, start,
+                    q, pz):  # pragma: no cover - compiled
+    """Upper Q-values q[j, a] = R_a·b + γ Σ_z U(τ(b, a, z)) at every row b of B (m, S), U the
+    plain indexed sawtooth (:func:`_indexed_sawtooth_kernel`), without building the children.
+
+    Sparse throughout: c_a = b T_a over supp b (T's nonzeros tptr/tt/tp, :func:`_sparse_rows`),
+    each child x_z = c_a ⊙ O[a, ·, z] as a list over supp c_a (O's nonzeros optr/oz/op), and
+    the points visited through the lists of supp x_z. Q (A, S) the vectors; P, pbits, pidx, pn,
+    gap, order, start as for the indexed sawtooth. Writes q (m, A) and pz (m, A, Z) =
+    P(z | b, a); children with pz ≤ 1e-15 count as 0 (as in :meth:`_Backup.evaluate`).
+    """
+    m, S = B.shape
+    A = R.shape[0]
+    Z = pz.shape[2]
+    W = pbits.shape[1]
+    c = np.zeros(S)
+    bsupp = np.empty(S, np.int64)
+    csupp = np.empty(S, np.int64)
+    cnt = np.zeros(Z, np.int64)
+    cidx = np.empty((Z, S), np.int64)
+    cval = np.empty((Z, S))
+    x = np.zeros(S)
+    xbits = np.zeros(W, np.uint64)
+    base = np.empty(A)
+    best = np.empty(A)
+    for j in range(m):
+        nb = 0
+        for s in range(S):
+            if B[j, s] > 0.0:
+                bsupp[nb] = s
+                nb += 1
+        for a in range(A):
+            rb = 0.0
+            for p in range(nb):
+                s = bsupp[p]
+                bs = B[j, s]
+                rb += R[a, s] * bs
+                for e in range(tptr[a, s], tptr[a, s + 1]):
+                    c[tt[e]] += bs * tp[e]
+            nc = 0
+            for t in range(S):
+                if c[t] > 0.0:
+                    csupp[nc] = t
+                    nc += 1
+            cnt[:] = 0
+            for p in range(nc):
+                t = csupp[p]
+                for e in range(optr[a, t], optr[a, t + 1]):
+                    z = oz[e]
+                    cidx[z, cnt[z]] = t
+                    cval[z, cnt[z]] = c[t] * op[e]
+                    cnt[z] += 1
+                c[t] = 0.0
+            total = 0.0
+            for z in range(Z):
+                n = cnt[z]
+                mass = 0.0
+                for p in range(n):
+                    mass += cval[z, p]
+                pz[j, a, z] = mass
+                if mass <= 1e-15:
+                    continue
+                xbits[:] = 0
+                for h in range(A):
+                    base[h] = 0.0
+                for p in range(n):
+                    t = cidx[z, p]
+                    v = cval[z, p]
+                    x[t] = v
+                    xbits[t >> 6] |= np.uint64(1) << np.uint64(t & 63)
+                    for h in range(A):
+                        base[h] += Q[h, t] * v
+                for h in range(A):
+                    best[h] = base[h]
+                for p in range(n):
+                    t = cidx[z, p]
+                    for ii in range(start[t], start[t + 1]):
+                        i = order[ii]
+                        if not _within(pbits[i], xbits):
+                            continue
+                        r = _least_ratio(x, P[i], pidx[i], pn[i])
+                        for h in range(A):
+                            v = base[h] + r * gap[i, h]
+                            if v < best[h]:
+                                best[h] = v
+                u = best[0]
+                for h in range(1, A):
+                    if best[h] > u:
+                        u = best[h]
+                total += u
+                for p in range(n):
+                    x[cidx[z, p]] = 0.0
+            q[j, a] = rb + gamma * total
+
+
 @numba.njit(cache=True)
 def _prune_kernel(P, pbits, pidx, pn, base, gap, order, start, visit, v, kept):  # pragma: no cover
     """HSVI2's point pruning (:meth:`_Upper.prune`) without the (k, k) table of pair values.
@@ -550,15 +646,21 @@ class _Upper:
             return out
         gap = self.q[:k] - self.qb[:k]
         args = (B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k], self.n[:k], gap)
-        if self.floor is None:
-            order, start = self._point_lists(gap)
-            # the lists pay when beliefs have small supports (the box); with wide ones
-            # (RockSample's rock beliefs) they would visit most points anyway, at more cost
-            if (B > 0).sum(0) @ np.diff(start) < 0.5 * len(B) * len(order):
-                _indexed_sawtooth_kernel(*args, order, start, out)
-                return out
-        _sawtooth_kernel(*args, self.C, self.cmin, out)
+        if self.lists_pay(B, gap):
+            _indexed_sawtooth_kernel(*args, *self._point_lists(gap), out)
+        else:
+            _sawtooth_kernel(*args, self.C, self.cmin, out)
         return out
+
+    def lists_pay(self, B: np.ndarray, gap: np.ndarray) -> bool:
+        """Whether the point lists serve beliefs like the rows of B (m, S) better than a scan of
+        every point: they pay when beliefs have small supports (the box); with wide ones
+        (RockSample's rock beliefs) they would visit most points anyway, at more cost. Never
+        with ε-support, which the lists do not serve."""
+        if self.floor is not None:
+            return False
+        order, start = self._point_lists(gap)
+        return bool((B > 0).sum(0) @ np.diff(start) < 0.5 * len(B) * len(order))
 
     def _point_lists(self, gap: np.ndarray):
         """(order, start): the useful points (gap (k, A) < 0 for some action) listed by key
@@ -733,28 +835,46 @@ class _Backup:
 
         With ``reach`` (m,), also the children of each row's greedy action reached with
         probability reach·P(z | b, a) ≥ thr: their beliefs (n, S), normalised, and reaches (n,).
-        Rows go ``chunk`` at a time on two threads (the sawtooth kernel releases the GIL); only
-        the live (a, j, z) are built, ~30 of the A·Z per belief.
+        Rows go ``chunk`` at a time on two threads: where the point lists pay
+        (:meth:`_Upper.lists_pay`), one compiled kernel over sparse beliefs
+        (:func:`_upper_q_kernel`, which releases the GIL); else the live children (~95 of
+        the A·Z per belief on the box) are built in numpy and read by the full sawtooth.
         """
-        def part(lo):
-            Bc = B[lo: lo + chunk]
-            C = np.einsum("ms,ast->amt", Bc, self.T)                # (A, mc, S) successors
-            pz = np.einsum("amt,azt->amz", C, self.Ot)              # (A, mc, Z)
-            a, j, z = np.nonzero(pz > 1e-15)
-            X = C[a, j] * self.Ot[a, z]
-            q = Bc @ self.R.T                                       # (mc, A)
-            q += self.gamma * np.bincount(j * self.A + a, upper.values(X), minlength=q.size).reshape(q.shape)
-            if reach is None:
-                return q, None, None
-            p = pz[a, j, z]
-            pick = np.flatnonzero((a == q.argmax(1)[j]) & (reach[lo + j] * p >= thr))
-            return q, X[pick] / p[pick, None], reach[lo + j[pick]] * p[pick]
+        B = np.ascontiguousarray(B, dtype=float)
+        m = len(B)
+        q, pz = np.empty((m, self.A)), np.empty((m, self.A, self.Z))
+        k = upper.k
+        gap = upper.q[:k] - upper.qb[:k]
+        if upper.lists_pay(B, gap):
+            points = (upper.Q, upper.bits[:k], upper.P[:k], upper.idx[:k], upper.n[:k], gap,
+                      *upper._point_lists(gap))
 
-        parts = list(_POOL.map(part, range(0, len(B), chunk)))
-        q = np.concatenate([p[0] for p in parts])
+            def part(lo):
+                hi = lo + chunk
+                _upper_q_kernel(B[lo:hi], self.tptr, self.tt, self.tp, self.R, float(self.gamma), self.optr,
+                                self.oz, self.op, *points, q[lo:hi], pz[lo:hi])
+        else:
+            def part(lo):
+                Bc = B[lo: lo + chunk]
+                C = np.einsum("ms,ast->amt", Bc, self.T)                # (A, mc, S) successors
+                pz[lo: lo + chunk] = np.einsum("amt,azt->maz", C, self.Ot)
+                a, j, z = np.nonzero(pz[lo: lo + chunk].transpose(1, 0, 2) > 1e-15)
+                vals = upper.values(C[a, j] * self.Ot[a, z])
+                qc = Bc @ self.R.T                                      # (mc, A)
+                qc += self.gamma * np.bincount(j * self.A + a, vals, minlength=qc.size).reshape(qc.shape)
+                q[lo: lo + chunk] = qc
+
+        list(_POOL.map(part, range(0, m, chunk)))
         if reach is None:
             return q
-        return q, np.concatenate([p[1] for p in parts]), np.concatenate([p[2] for p in parts])
+        act = q.argmax(1)
+        p = pz[np.arange(m), act]                                       # (m, Z)
+        j, z = np.nonzero((p > 1e-15) & (reach[:, None] * p >= thr))
+        X = np.empty((len(j), B.shape[1]))
+        for a in np.unique(act[j]):
+            rows = np.flatnonzero(act[j] == a)
+            X[rows] = (B[j[rows]] @ self.T[a]) * self.Ot[a, z[rows]] / p[j[rows], z[rows], None]
+        return q, X, reach[j] * p[j, z]
 
     def children(self, b: np.ndarray):
         """(A, Z, S) unnormalised children and their (A, Z) probabilities."""

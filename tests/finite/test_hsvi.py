@@ -327,10 +327,23 @@ def test_batched_upper_q_matches_the_one_belief_backup():
             up.add(b / b.sum(), up.action_values((b / b.sum())[None])[0] - rng.uniform(0, 1, A))
     bk = _Backup(T, O, R, g)
     lower = _Lower(blind_lower(T, R, g), np.arange(A))
-    B = rng.dirichlet(np.ones(S), 300)                # 300 rows: three chunks, two threads
-    q, X, w = bk.upper_q(B, up, np.ones(len(B)), 0.0)
-    for j in range(0, 300, 37):
-        assert np.allclose(q[j], bk.evaluate(B[j], lower, up)["q_up"])
-    assert np.allclose(bk.upper_q(B, up), q)
-    assert np.allclose(X.sum(1), 1.0) and np.all(w > 0)
-    assert len(X) == sum(int((bk.children(B[j])[1][int(np.argmax(q[j]))] > 1e-15).sum()) for j in range(300))
+    gap = up.q[: up.k] - up.qb[: up.k]
+    wide = rng.dirichlet(np.ones(S), 300)             # 300 rows: three chunks, two threads
+    narrow = np.zeros((300, S))                       # two states each: the compiled sparse path
+    for j in range(300):
+        narrow[j, rng.choice(S, 2, replace=False)] = rng.dirichlet(np.ones(2))
+    assert not up.lists_pay(wide, gap) and up.lists_pay(narrow, gap)
+    for B in (wide, narrow):
+        q, X, w = bk.upper_q(B, up, np.ones(len(B)), 0.0)
+        for j in range(0, 300, 37):
+            assert np.allclose(q[j], bk.evaluate(B[j], lower, up)["q_up"])
+        assert np.allclose(bk.upper_q(B, up), q)
+        assert np.allclose(X.sum(1), 1.0) and np.all(w > 0)
+        assert len(X) == sum(int((bk.children(B[j])[1][int(np.argmax(q[j]))] > 1e-15).sum()) for j in range(300))
+        picked = 0
+        for j in range(300):   # each greedy child in order: its belief and its reach
+            a = int(np.argmax(q[j]))
+            P, pz = bk.children(B[j])
+            for z in np.flatnonzero(pz[a] > 1e-15):
+                assert np.allclose(X[picked], P[a, z] / pz[a, z]) and np.isclose(w[picked], pz[a, z])
+                picked += 1
