@@ -652,6 +652,11 @@ class _Upper:
             _sawtooth_kernel(*args, self.C, self.cmin, out)
         return out
 
+    def kernel_arrays(self, gap: np.ndarray) -> tuple:
+        """The arrays :func:`_upper_q_kernel` reads the points from (``gap`` = q − qb)."""
+        k = self.k
+        return (self.Q, self.bits[:k], self.P[:k], self.idx[:k], self.n[:k], gap, *self._point_lists(gap))
+
     def lists_pay(self, B: np.ndarray, gap: np.ndarray) -> bool:
         """Whether the point lists serve beliefs like the rows of B (m, S) better than a scan of
         every point: they pay when beliefs have small supports (the box); with wide ones
@@ -688,9 +693,13 @@ class _Upper:
             self.C = np.maximum(self.Q - self.floor, 0.0)
             self.cmin = self.C.min(0)
 
-    def _refresh(self) -> None:
+    def _refresh(self, state: int | None = None, old: np.ndarray | None = None) -> None:
+        """Q changed (at one ``state`` only, from ``old`` (A,), when given): update qb = Q·b_i."""
         k = self.k
-        self.qb[:k] = self.P[:k] @ self.Q.T
+        if state is None:
+            self.qb[:k] = self.P[:k] @ self.Q.T
+        else:  # a corner backup: one column of Q, so a rank-one update (~800 a run on the box)
+            self.qb[:k] += self.P[:k, state, None] * (self.Q[:, state] - old)
         self._penalties()
         self._lists = None
 
@@ -703,8 +712,9 @@ class _Upper:
             s = support[0]
             new = np.minimum(self.Q[:, s], q)
             if np.any(new < self.Q[:, s] - 1e-12):
+                old = self.Q[:, s].copy()
                 self.Q[:, s] = new
-                self._refresh()
+                self._refresh(s, old)
                 return True
             return False
         key = np.round(b, 10).tobytes()
@@ -846,13 +856,11 @@ class _Backup:
         k = upper.k
         gap = upper.q[:k] - upper.qb[:k]
         if upper.lists_pay(B, gap):
-            points = (upper.Q, upper.bits[:k], upper.P[:k], upper.idx[:k], upper.n[:k], gap,
-                      *upper._point_lists(gap))
+            points = upper.kernel_arrays(gap)
 
             def part(lo):
-                hi = lo + chunk
-                _upper_q_kernel(B[lo:hi], self.tptr, self.tt, self.tp, self.R, float(self.gamma), self.optr,
-                                self.oz, self.op, *points, q[lo:hi], pz[lo:hi])
+                hi = min(lo + chunk, m)
+                self._sparse_q(B[lo:hi], points, q[lo:hi], pz[lo:hi])
         else:
             def part(lo):
                 Bc = B[lo: lo + chunk]
@@ -875,6 +883,11 @@ class _Backup:
             rows = np.flatnonzero(act[j] == a)
             X[rows] = (B[j[rows]] @ self.T[a]) * self.Ot[a, z[rows]] / p[j[rows], z[rows], None]
         return q, X, reach[j] * p[j, z]
+
+    def _sparse_q(self, B, points, q, pz) -> None:
+        """:func:`_upper_q_kernel` at the rows of B with ``points`` (the bound's arrays)."""
+        _upper_q_kernel(B, self.tptr, self.tt, self.tp, self.R, float(self.gamma), self.optr, self.oz, self.op,
+                        *points, q, pz)
 
     def children(self, b: np.ndarray):
         """(A, Z, S) unnormalised children and their (A, Z) probabilities."""
@@ -997,6 +1010,8 @@ def _load_kernels() -> None:
     args = (B, _support_bits(B > 0), up.P[:k], up.bits[:k], up.idx[:k], up.n[:k], up.q[:k] - up.qb[:k])
     _indexed_sawtooth_kernel(*args, *up._point_lists(args[-1]), B @ up.Q.T)
     _sawtooth_kernel(*args, up.C, up.cmin, B @ up.Q.T)
+    bk = _Backup(T, O, R, 0.95)                          # Tiger's beliefs are too wide for the lists
+    bk._sparse_q(B, up.kernel_arrays(args[-1]), np.empty((1, 3)), np.empty((1, 3, 2)))
     up.prune()                                           # runs from 256 points on
     _Lower(np.zeros((1, 2)), np.zeros(1, np.int64)).add(np.ones(2), 0)  # the dominance test
 

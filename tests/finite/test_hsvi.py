@@ -347,3 +347,18 @@ def test_batched_upper_q_matches_the_one_belief_backup():
             for z in np.flatnonzero(pz[a] > 1e-15):
                 assert np.allclose(X[picked], P[a, z] / pz[a, z]) and np.isclose(w[picked], pz[a, z])
                 picked += 1
+
+
+def test_a_corner_point_keeps_the_points_vector_values():
+    """Adding a corner lowers one column of Q; the points' Q·b_i (qb) follow it exactly."""
+    from rrg_cli.finite.hsvi import _Upper
+
+    rng = np.random.default_rng(3)
+    A, S = 3, 6
+    up = _Upper(rng.uniform(5, 10, (A, S)))
+    for _ in range(12):
+        b = rng.dirichlet(np.ones(S)) * (rng.random(S) < 0.7)
+        if b.sum() > 0:
+            up.add(b / b.sum(), up.action_values((b / b.sum())[None])[0] - 1.0)
+    assert up.add(np.eye(S)[2], up.Q[:, 2] - rng.uniform(0.5, 1.0, A))
+    assert np.allclose(up.qb[: up.k], up.P[: up.k] @ up.Q.T)
