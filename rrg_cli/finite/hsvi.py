@@ -20,6 +20,7 @@ or the time limit is reached; the result is an :class:`AlphaPolicy`.
 
 from __future__ import annotations
 
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -142,30 +143,37 @@ class _Lower:
     """Γ: (n, S) alpha vectors and their actions; max_α α·b is a lower bound on V*.
 
     The vectors live in the first n rows of a buffer that doubles when full: trials add a
-    vector at almost every backup, and copying all of Γ each time cost a sixth of the box's run."""
+    vector at almost every backup, and copying all of Γ each time cost a sixth of the box's run.
+    Safe to share between threads (the trials and the sweeps): changes take ``lock``, and
+    nothing a reader may still hold (a view of the first n rows, ``Vt``) is written in place.
+    """
 
     def __init__(self, vectors: np.ndarray, actions: np.ndarray):
         self._buf = np.array(vectors, float)
         self._act = np.array(actions)
         self._n = len(self._buf)
         self._Vt = None
+        self.lock = threading.RLock()
 
     @property
     def V(self) -> np.ndarray:
         """(n, S) the vectors (a view: valid until Γ changes)."""
-        return self._buf[: self._n]
+        with self.lock:
+            return self._buf[: self._n]
 
     @property
     def act(self) -> np.ndarray:
         """(n,) each vector's action."""
-        return self._act[: self._n]
+        with self.lock:
+            return self._act[: self._n]
 
     @property
     def Vt(self) -> np.ndarray:
         """(S, n) the vectors as contiguous columns (for the backup kernel), cached until Γ changes."""
-        if self._Vt is None:
-            self._Vt = np.ascontiguousarray(self.V.T)
-        return self._Vt
+        with self.lock:
+            if self._Vt is None:
+                self._Vt = np.ascontiguousarray(self.V.T)
+            return self._Vt
 
     def values(self, B: np.ndarray) -> np.ndarray:
         """B: (m, S) beliefs (any scale) → (m,) max_α α·b."""
@@ -173,19 +181,21 @@ class _Lower:
 
     def add(self, alpha: np.ndarray, action: int) -> None:
         """Add α unless a vector of Γ dominates it pointwise; drop the vectors α dominates."""
-        keep = np.empty(self._n, np.bool_)
-        if _dominance(self.V, alpha, 1e-12, keep):
-            return
-        if not keep.all():
-            k = int(keep.sum())
-            self._buf[:k], self._act[:k] = self.V[keep], self.act[keep]
-            self._n = k
-        if self._n == len(self._buf):
-            self._buf = np.concatenate([self._buf, np.empty_like(self._buf)])
-            self._act = np.concatenate([self._act, np.empty_like(self._act)])
-        self._buf[self._n], self._act[self._n] = alpha, action
-        self._n += 1
-        self._Vt = None
+        with self.lock:
+            keep = np.empty(self._n, np.bool_)
+            if _dominance(self.V, alpha, 1e-12, keep):
+                return
+            if not keep.all():  # into new buffers: a reader may hold a view of the old ones
+                k = int(keep.sum())
+                buf, act = np.empty_like(self._buf), np.empty_like(self._act)
+                buf[:k], act[:k] = self.V[keep], self.act[keep]
+                self._buf, self._act, self._n = buf, act, k
+            if self._n == len(self._buf):
+                self._buf = np.concatenate([self._buf, np.empty_like(self._buf)])
+                self._act = np.concatenate([self._act, np.empty_like(self._act)])
+            self._buf[self._n], self._act[self._n] = alpha, action
+            self._n += 1
+            self._Vt = None
 
     def prune(self, witnesses: np.ndarray) -> None:
         """Keep the vectors that are best at some witness belief (m, S) (HSVI2's passive pruning).
@@ -193,10 +203,11 @@ class _Lower:
         Any subset of Γ is still a lower bound, so this only trades tightness away from the
         beliefs the search has visited for speed at the ones it has.
         """
-        best = np.unique((witnesses @ self.V.T).argmax(1))
-        self._buf, self._act = self.V[best], self.act[best]
-        self._n = len(best)
-        self._Vt = None
+        with self.lock:
+            best = np.unique((witnesses @ self.V.T).argmax(1))
+            self._buf, self._act = self.V[best], self.act[best]
+            self._n = len(best)
+            self._Vt = None
 
 
 @numba.njit(cache=True)
@@ -598,6 +609,9 @@ class _Upper:
 
     Points are rows ``P`` (k, S) with their supports as bit sets and index lists, values ``q``
     (k, A) and ``qb`` (k, A) = Q_a·b_i; the (belief, point) loop is a compiled kernel.
+    Safe to share between threads: changes take ``lock``; a reader takes Q, the gaps and views
+    of the first k points together under it (:meth:`snapshot`), and nothing a reader may still
+    hold is written in place (Q and a pruned point set are new arrays; new points go past k).
 
     ε-support (``floor`` given): r need not keep x − r b_i ≥ 0. With ``floor[a, s]`` ≤ α(s) for
     every plan α that starts with a (e.g. R_a + γ T_a L for L the worst policy's value,
@@ -631,6 +645,8 @@ class _Upper:
         self.k = 0
         self.index: dict[bytes, int] = {}
         self._lists = None                     # (order, start) of the useful points, or None
+        self.lock = threading.RLock()
+        self._pruning = threading.Lock()
 
     @property
     def v(self) -> np.ndarray:
@@ -640,31 +656,38 @@ class _Upper:
     def action_values(self, B: np.ndarray) -> np.ndarray:
         """(m, A) per-action upper bounds at the rows of B (m, S) (homogeneous: any scale)."""
         B = np.ascontiguousarray(B, dtype=float)
-        out = B @ self.Q.T
-        k = self.k
-        if not k:
+        Q, points, lists, penalties = self.snapshot(B)
+        out = B @ Q.T
+        if not len(points[0]):
             return out
-        gap = self.q[:k] - self.qb[:k]
-        args = (B, _support_bits(B > 0), self.P[:k], self.bits[:k], self.idx[:k], self.n[:k], gap)
-        if self.lists_pay(B, gap):
-            _indexed_sawtooth_kernel(*args, *self._point_lists(gap), out)
+        P, bits, idx, n, gap = points
+        args = (B, _support_bits(B > 0), P, bits, idx, n, gap)
+        if lists is not None:
+            _indexed_sawtooth_kernel(*args, *lists, out)
         else:
-            _sawtooth_kernel(*args, self.C, self.cmin, out)
+            _sawtooth_kernel(*args, *penalties, out)
         return out
 
-    def kernel_arrays(self, gap: np.ndarray) -> tuple:
-        """The arrays :func:`_upper_q_kernel` reads the points from (``gap`` = q − qb)."""
-        k = self.k
-        return (self.Q, self.bits[:k], self.P[:k], self.idx[:k], self.n[:k], gap, *self._point_lists(gap))
+    def snapshot(self, B: np.ndarray):
+        """The bound as it is now, for reading at beliefs like the rows of B (m, S): Q (A, S);
+        the points (P, bits, idx, n, gap = q − Q·b_i) of the first k; the point lists
+        (order, start) if they pay (:meth:`lists_pay`), else None; the ε-support (C, cmin)."""
+        with self.lock:
+            k = self.k
+            gap = self.q[:k] - self.qb[:k]
+            lists = self._point_lists(gap) if self.lists_pay(B, gap) else None
+            return (self.Q, (self.P[:k], self.bits[:k], self.idx[:k], self.n[:k], gap), lists,
+                    (self.C, self.cmin))
 
     def lists_pay(self, B: np.ndarray, gap: np.ndarray) -> bool:
         """Whether the point lists serve beliefs like the rows of B (m, S) better than a scan of
         every point: they pay when beliefs have small supports (the box); with wide ones
         (RockSample's rock beliefs) they would visit most points anyway, at more cost. Never
         with ε-support, which the lists do not serve."""
-        if self.floor is not None:
-            return False
-        order, start = self._point_lists(gap)
+        with self.lock:
+            if self.floor is not None:
+                return False
+            order, start = self._point_lists(gap)
         return bool((B > 0).sum(0) @ np.diff(start) < 0.5 * len(B) * len(order))
 
     def _point_lists(self, gap: np.ndarray):
@@ -706,13 +729,17 @@ class _Upper:
     def add(self, b: np.ndarray, q: np.ndarray, check: bool = True) -> bool:
         """Add the point (b, q) with q (A,) ≥ Q*(b, ·); True when the bound changed (``check``:
         skip a new point that is no tighter than the interpolation, False when known to be)."""
-        q = np.asarray(q, float)
+        with self.lock:
+            return self._add(b, np.asarray(q, float), check)
+
+    def _add(self, b: np.ndarray, q: np.ndarray, check: bool) -> bool:
         support = np.flatnonzero(b > 1e-12)
         if len(support) == 1:  # a corner: Q*(e_s, a) ≤ q[a] tightens the vectors directly
             s = support[0]
             new = np.minimum(self.Q[:, s], q)
             if np.any(new < self.Q[:, s] - 1e-12):
                 old = self.Q[:, s].copy()
+                self.Q = self.Q.copy()  # a new array: a reader may hold the old one
                 self.Q[:, s] = new
                 self._refresh(s, old)
                 return True
@@ -755,16 +782,17 @@ class _Upper:
         """Add the points (B[j], Qv[j]) (m, S), (m, A) that are tighter than the bound before any
         of them is added (a point that was not cannot become so); returns how many were."""
         tight = Qv.max(1) < self.values(B) - 1e-12
-        return sum(self.add(b, q, check=False) for b, q in zip(B[tight], Qv[tight]))
+        return sum(self.add(b, q, check=False) for b, q in zip(B[tight], Qv[tight]))  # each under the lock
 
     def lower_vectors(self, Qnew: np.ndarray) -> bool:
         """Q ← min(Q, Qnew) for Qnew (A, S) with Qnew[a, s] ≥ Q*(e_s, a); True when it changed."""
-        new = np.minimum(self.Q, Qnew)
-        if np.any(new < self.Q - 1e-12):
-            self.Q = new
-            self._refresh()
-            return True
-        return False
+        with self.lock:
+            new = np.minimum(self.Q, Qnew)
+            if np.any(new < self.Q - 1e-12):
+                self.Q = new
+                self._refresh()
+                return True
+            return False
 
     def points(self) -> np.ndarray:
         return self.P[: self.k]
@@ -778,25 +806,33 @@ class _Upper:
         upper bound, so this only trades a little tightness for a faster sawtooth. Returns
         the number of points dropped.
         """
-        k = self.k
-        if k < 2:
-            return 0
-        v = self.v
-        base = self.P[:k] @ self.Q.T
-        gap = self.q[:k] - self.qb[:k]
-        kept = np.zeros(k, bool)
-        _prune_kernel(self.P[:k], self.bits[:k], self.idx[:k], self.n[:k], base, gap, *self._point_lists(gap),
-                      np.argsort(v - base.max(1), kind="stable"), v, kept)
-        idx = np.flatnonzero(kept)
-        n = len(idx)
-        for arr in (self.P, self.bits, self.idx, self.n, self.q, self.qb, self.key):
-            arr[:n] = arr[idx]
-            arr[n:k] = 0
-        self.k = n
-        self.count = (self.P[:n] > 1e-12).sum(0)
-        self._lists = None
-        self.index = {np.round(self.P[i], 10).tobytes(): i for i in range(n)}
-        return k - n
+        with self._pruning:  # one prune at a time: a second would index the points it moved
+            with self.lock:
+                k = self.k
+                if k < 2:
+                    return 0
+                Q, P, bits, idx, n = self.Q, self.P[:k], self.bits[:k], self.idx[:k], self.n[:k]
+                gap = self.q[:k] - self.qb[:k]
+                v = self.q[:k].max(1)
+                lists = self._point_lists(gap)
+            base = P @ Q.T
+            kept = np.zeros(k, bool)
+            # outside the lock: points added meanwhile (past k) are all kept, and a point whose
+            # value fell meanwhile is judged by its old one (a looser but valid choice)
+            _prune_kernel(P, bits, idx, n, base, gap, *lists, np.argsort(v - base.max(1), kind="stable"), v, kept)
+            with self.lock:
+                keep = np.concatenate([np.flatnonzero(kept), np.arange(k, self.k)])
+                total = self.k
+                for name in ("P", "bits", "idx", "n", "q", "qb", "key"):
+                    arr = getattr(self, name)
+                    new = np.zeros_like(arr)  # a reader may hold views of the old arrays
+                    new[: len(keep)] = arr[keep]
+                    setattr(self, name, new)
+                self.k = len(keep)
+                self.count = (self.P[: self.k] > 1e-12).sum(0)
+                self._lists = None
+                self.index = {np.round(self.P[i], 10).tobytes(): i for i in range(self.k)}
+                return total - self.k
 
 
 # ---------------------------------------------------------------------------------------------
@@ -817,8 +853,8 @@ class _Backup:
         self.optr, self.oz, self.op = _sparse_rows(O)
         self.tptr, self.tt, self.tp = _sparse_rows(self.T)
 
-    def lower_backups(self, B: np.ndarray, lower: _Lower):
-        """Point-based backups of Γ at the rows of B (m, S).
+    def lower_backups(self, B: np.ndarray, lower: _Lower, threads: bool = True):
+        """Point-based backups of Γ at the rows of B (m, S), on two threads if ``threads``.
 
         Returns alpha (m, S), act (m,), value (m,) = α·b, and lb (m, A, Z) the lower bound at
         each unnormalised child.
@@ -833,34 +869,33 @@ class _Backup:
             _lower_backup_kernel(B[lo:hi], self.tptr, self.tt, self.tp, self.R, float(self.gamma), self.optr,
                                  self.oz, self.op, Vt, alpha[lo:hi], act[lo:hi], value[lo:hi], lb[lo:hi])
 
-        if m < 16:  # a thread hand-off costs more than a few beliefs' backups
+        if m < 16 or not threads:  # a thread hand-off costs more than a few beliefs' backups
             rows(0, m)
         else:       # the kernel releases the GIL: half the rows on each core
             list(_POOL.map(rows, (0, m // 2), (m // 2, m)))
         return alpha, act, value, lb
 
     def upper_q(self, B: np.ndarray, upper: _Upper, reach: np.ndarray | None = None, thr: float = 0.0,
-                chunk: int = 128):
+                chunk: int = 128, threads: bool = True, halted=None):
         """Upper Q-values (m, A) at the rows of B (m, S) from their children's current bounds.
 
         With ``reach`` (m,), also the children of each row's greedy action reached with
         probability reach·P(z | b, a) ≥ thr: their beliefs (n, S), normalised, and reaches (n,).
-        Rows go ``chunk`` at a time on two threads: where the point lists pay
+        Rows go ``chunk`` at a time, on two threads if ``threads``: where the point lists pay
         (:meth:`_Upper.lists_pay`), one compiled kernel over sparse beliefs
         (:func:`_upper_q_kernel`, which releases the GIL); else the live children (~95 of
         the A·Z per belief on the box) are built in numpy and read by the full sawtooth.
+        ``halted``: a callable checked before each chunk (one thread only); None is returned
+        once it is true.
         """
         B = np.ascontiguousarray(B, dtype=float)
         m = len(B)
         q, pz = np.empty((m, self.A)), np.empty((m, self.A, self.Z))
-        k = upper.k
-        gap = upper.q[:k] - upper.qb[:k]
-        if upper.lists_pay(B, gap):
-            points = upper.kernel_arrays(gap)
-
+        Q, points, lists, _ = upper.snapshot(B)
+        if lists is not None:
             def part(lo):
                 hi = min(lo + chunk, m)
-                self._sparse_q(B[lo:hi], points, q[lo:hi], pz[lo:hi])
+                self._sparse_q(B[lo:hi], Q, points, lists, q[lo:hi], pz[lo:hi])
         else:
             def part(lo):
                 Bc = B[lo: lo + chunk]
@@ -872,7 +907,13 @@ class _Backup:
                 qc += self.gamma * np.bincount(j * self.A + a, vals, minlength=qc.size).reshape(qc.shape)
                 q[lo: lo + chunk] = qc
 
-        list(_POOL.map(part, range(0, m, chunk)))
+        if threads:
+            list(_POOL.map(part, range(0, m, chunk)))
+        else:
+            for lo in range(0, m, chunk):
+                if halted is not None and halted():
+                    return None
+                part(lo)
         if reach is None:
             return q
         act = q.argmax(1)
@@ -884,10 +925,12 @@ class _Backup:
             X[rows] = (B[j[rows]] @ self.T[a]) * self.Ot[a, z[rows]] / p[j[rows], z[rows], None]
         return q, X, reach[j] * p[j, z]
 
-    def _sparse_q(self, B, points, q, pz) -> None:
-        """:func:`_upper_q_kernel` at the rows of B with ``points`` (the bound's arrays)."""
+    def _sparse_q(self, B, Q, points, lists, q, pz) -> None:
+        """:func:`_upper_q_kernel` at the rows of B with a snapshot of the bound
+        (:meth:`_Upper.snapshot`)."""
+        P, bits, idx, n, gap = points
         _upper_q_kernel(B, self.tptr, self.tt, self.tp, self.R, float(self.gamma), self.optr, self.oz, self.op,
-                        *points, q, pz)
+                        Q, bits, P, idx, n, gap, *lists, q, pz)
 
     def children(self, b: np.ndarray):
         """(A, Z, S) unnormalised children and their (A, Z) probabilities."""
@@ -932,8 +975,9 @@ class _Backup:
             return q
         r = np.zeros(len(flat))
         r[contained] = (sub[contained] / b[supp]).min(1)
-        fb = upper.Q @ b                                      # (A,)
-        kk = (flat @ upper.Q.T - r[:, None] * fb).max(1)      # f(x − r b) ≤ max_a (Q_a·x − r Q_a·b)
+        Q = upper.Q                                           # one Q for both (the sweeps change it)
+        fb = Q @ b                                            # (A,)
+        kk = (flat @ Q.T - r[:, None] * fb).max(1)            # f(x − r b) ≤ max_a (Q_a·x − r Q_a·b)
         act_of = np.nonzero(live)[0]                          # the action of each live child
         rb = self.R @ b
         u = min(v0, float(q.max()))
@@ -1011,7 +1055,7 @@ def _load_kernels() -> None:
     _indexed_sawtooth_kernel(*args, *up._point_lists(args[-1]), B @ up.Q.T)
     _sawtooth_kernel(*args, up.C, up.cmin, B @ up.Q.T)
     bk = _Backup(T, O, R, 0.95)                          # Tiger's beliefs are too wide for the lists
-    bk._sparse_q(B, up.kernel_arrays(args[-1]), np.empty((1, 3)), np.empty((1, 3, 2)))
+    bk._sparse_q(B, up.Q, args[2:], up._point_lists(args[-1]), np.empty((1, 3)), np.empty((1, 3, 2)))
     up.prune()                                           # runs from 256 points on
     _Lower(np.zeros((1, 2)), np.zeros(1, np.int64)).add(np.ones(2), 0)  # the dominance test
 
@@ -1020,7 +1064,7 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                max_depth: int = 1000, start: np.ndarray | None = None,
                prune_every: int = 200, sweep: bool = True, self_loop: bool = True, zeta: float = 0.6,
                eps_support: bool = False, batch: float = 0.1, batch_size: int = 1000,
-               select: str = "sample", seed: int = 0, sweep_share: float = 0.1, tree_sweeps: float = 0.35,
+               select: str = "sample", seed: int = 0, sweep_share: float = 0.1, tree_sweeps: bool = True,
                tree_start: float = 0.2, corner_reach: float = 1e-2, max_sweep: int = 20_000,
                corner_lower: bool = False, corner_depth: int = 4) -> HSVIResult:
     """Run HSVI on ``model`` from ``start`` (default ``model.start``) until gap ≤ ε or timeout (s).
@@ -1038,12 +1082,12 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     the tight side on the box, its gap at 10 s was 0.034–0.035 with 0.3 and 0.029–0.031 with 0.1); ``select``:
     "sample" draws each trial's observation with probability ∝ its child's width (seeded by
     ``seed``), "hsvi" takes the argmax of HSVI's excess width; ``zeta``: the share of the root
-    gap each trial aims to leave; ``tree_sweeps``: the share of the time, after the first
-    ``tree_start`` of it, spent on rounds of upper sweeps over belief trees (one from every corner e_s over the
-    beliefs its greedy policy reaches with probability ≥ ``corner_reach`` within ``corner_depth``
-    steps, with lower backups if
-    ``corner_lower``; then one from b₀, 10× deeper in reach every two rounds; at most
-    ``max_sweep`` beliefs each).
+    gap each trial aims to leave; ``tree_sweeps``: after the first ``tree_start`` of the time,
+    run rounds of upper sweeps over belief trees in a second thread, alongside the trials (one
+    from every corner e_s over the beliefs its greedy policy reaches with probability ≥
+    ``corner_reach`` within ``corner_depth`` steps, with lower backups if ``corner_lower``;
+    then one from b₀, 10× deeper in reach every two rounds; at most ``max_sweep`` beliefs
+    each). The trials alone had kept one of the two cores idle.
     """
     _load_kernels()
     t0 = time.perf_counter()
@@ -1067,23 +1111,35 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     trail: list[np.ndarray] = [b0]  # beliefs visited, the witnesses for pruning Γ
     batch_clock = [0.0]
     sweep_clock = [0.0]
-    tree_clock = [0.0]
-    tree_share = [tree_sweeps]  # halved after each round that cuts b₀'s gap by under a tenth
     b0_reach = [1e-3]           # the reach of the next round's sweep from b₀
+    stop = threading.Event()    # tells the sweeps' thread to finish
+    sweeper: list = []          # that thread, once started, and what it raised
     share = [batch]  # halved after each sweep that does not raise V̲(b₀), reset when one does
 
-    def lower_level(B: np.ndarray) -> None:
-        """Back Γ up at every row of B (m, S), adding the vectors that raise the bound there."""
-        before = lower.values(B)
-        alpha, act, value, _ = bk.lower_backups(B, lower)
-        for j in np.flatnonzero(value > before + 1e-12):
-            lower.add(alpha[j], int(act[j]))
+    def lower_level(B: np.ndarray, halted=None) -> None:
+        """Back Γ up at every row of B (m, S), adding the vectors that raise the bound there; on
+        two threads, or (``halted`` given) on this one, 512 rows at a time until halted()."""
+        for lo in range(0, len(B), len(B) if halted is None else 512):
+            if halted is not None and halted():
+                return
+            Bc = B[lo: lo + (len(B) if halted is None else 512)]
+            before = lower.values(Bc)
+            alpha, act, value, _ = bk.lower_backups(Bc, lower, threads=halted is None)
+            for j in np.flatnonzero(value > before + 1e-12):
+                lower.add(alpha[j], int(act[j]))
 
     def prune_points() -> None:
-        """Prune the upper points whenever their number has grown by half since the last time."""
-        if upper.k >= next_upper_prune[0]:
-            counts["pruned_points"] += upper.prune()
-            next_upper_prune[0] = max(256, int(1.5 * upper.k))
+        """Prune the upper points whenever their number has grown by half since the last time
+        (the trials' thread or the sweeps', whichever sees it first)."""
+        with upper.lock:
+            due = upper.k >= next_upper_prune[0]
+            if due:
+                next_upper_prune[0] = 1 << 62  # not due for the other thread meanwhile
+        if due:
+            dropped = upper.prune()
+            with upper.lock:
+                counts["pruned_points"] += dropped
+                next_upper_prune[0] = max(256, int(1.5 * upper.k))
 
     def batch_backups() -> None:
         """Back Γ up over the belief tree of its own greedy policy from b₀ (the beliefs reached
@@ -1125,7 +1181,7 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                     depth: int) -> None:
         """Upper backups over the belief tree of the upper bound's greedy policy from each row of
         roots (m, S): the beliefs reached with probability ≥ thr (at most ``limit``), deepest
-        level first, batched by level.
+        level first, batched by level, on one core (the trials have the other).
 
         The trials leave most of b₀'s gap in ~10⁴ beliefs reached with probability 1e-6..1e-3 whose
         bounds are read from the points around them and are looser than one backup would make
@@ -1134,15 +1190,22 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         e_s backs each of those beliefs up once, in an order that carries the values up in one go.
         The tree stops growing at ``depth`` levels or after a quarter of the time to ``deadline``
         (backing it up reads every belief's children again and adds points: about twice the
-        time); the backups stop at ``deadline``.
+        time); the backups stop at ``deadline`` or when the solve stops.
         """
         grow_until = time.perf_counter() + (deadline - time.perf_counter()) / 4
+
+        def halted() -> bool:
+            return stop.is_set() or time.perf_counter() > deadline
+
         levels, reach, total = [roots], [np.ones(len(roots))], len(roots)
         seen = {np.round(x, 10).tobytes() for x in roots}
         deepest_q = None  # the deepest level's Q-values, when the growth computed them last
         while total < limit and len(levels) <= depth and time.perf_counter() < grow_until:
             B, w = levels[-1], reach[-1]
-            deepest_q, X, xw = bk.upper_q(B, upper, w, thr)
+            grown = bk.upper_q(B, upper, w, thr, threads=False, halted=halted)
+            if grown is None:
+                return
+            deepest_q, X, xw = grown
             kids, kw = [], []
             for x, p in zip(X, xw):
                 key = np.round(x, 10).tobytes()
@@ -1158,16 +1221,46 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
             reach.append(np.array(kw[: len(kids)]))
             total += len(kids)
         for B in reversed(levels):
-            if time.perf_counter() > deadline:
-                break
-            # nothing has changed below the deepest level since its Q-values were computed
-            q = deepest_q if deepest_q is not None and B is levels[-1] else bk.upper_q(B, upper)
+            # the deepest level's children are new: no backup has touched them since its Q-values
+            q = deepest_q if deepest_q is not None and B is levels[-1] else \
+                bk.upper_q(B, upper, threads=False, halted=halted)
+            if q is None or halted():
+                return
             upper.add_many(B, q)
             counts["sweep_backups"] += len(B)
             if lower_too:
-                lower_level(B)
+                lower_level(B, halted)
         if time.perf_counter() < deadline:  # pruning thousands of new points is not free
             prune_points()
+
+    def gap_at_b0() -> float:
+        return float(upper.values(b0[None])[0] - lower.values(b0[None])[0])
+
+    def sweep_rounds() -> None:
+        """Rounds of tree sweeps, in their own thread, until the time limit or ``stop``: from
+        every corner e_s, one FIB step of the corners, then from b₀ (a little deeper each round).
+
+        A round that cuts b₀'s gap by less than a tenth halves the share of this thread's time
+        that the rounds may take (it waits in between); one that cuts more restores it. On
+        RockSample[4,4] rounds cut 1–3 % each and their points slow every trial's sawtooth
+        (twice the points, half the trials: gap 0.33–0.37 at 10 s against 0.21–0.27 without).
+        """
+        deadline, started, busy, share = t0 + timeout, time.perf_counter(), 0.0, 1.0
+        try:
+            while not stop.is_set() and time.perf_counter() < deadline:
+                if busy > share * (time.perf_counter() - started):
+                    stop.wait(0.02)
+                    continue
+                t, before = time.perf_counter(), gap_at_b0()
+                upper_sweep(np.eye(S), corner_reach, max_sweep, corner_lower, deadline, corner_depth)
+                if corners is not None and not stop.is_set():
+                    corners(upper)
+                upper_sweep(b0[None], b0_reach[0], max_sweep, True, deadline, max_depth)
+                b0_reach[0] /= np.sqrt(10.0)
+                busy += time.perf_counter() - t
+                share = 1.0 if gap_at_b0() < 0.9 * before else share / 2
+        except BaseException as exc:  # re-raised by the solve, not lost with the thread
+            sweeper.append(exc)
 
     def update(b, ev=None, lo=None, up=None):
         """Back up both bounds at b (lo, up: the bounds there, when known); returns the upper
@@ -1242,25 +1335,18 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         if batch > 0 and batch_clock[0] < share[0] * (time.perf_counter() - t0) \
                 and time.perf_counter() - t0 < timeout:
             batch_backups()
-        if tree_sweeps > 0 and tree_clock[0] < tree_share[0] * (time.perf_counter() - t0) \
-                and tree_start * timeout < time.perf_counter() - t0 < timeout:
-            t = time.perf_counter()
-            gap_before = upper.values(b0[None])[0] - lower.values(b0[None])[0]
-            deadline = t0 + timeout
-            upper_sweep(np.eye(S), corner_reach, max_sweep, corner_lower, deadline, corner_depth)  # every e_s
-            if corners is not None:
-                corners(upper)
-            upper_sweep(b0[None], b0_reach[0], max_sweep, True, deadline, max_depth)
-            b0_reach[0] /= np.sqrt(10.0)  # each round from b₀ reaches a little deeper
-            tree_clock[0] += time.perf_counter() - t
-            # a round that cuts b₀'s gap by less than a tenth halves the share (RockSample[4,4],
-            # whose gap is in its lower bound, went from 0.11–0.16 to 0.29–0.32 at 10 s at a fixed share)
-            gap_after = upper.values(b0[None])[0] - lower.values(b0[None])[0]
-            tree_share[0] = tree_sweeps if gap_after < 0.9 * gap_before else tree_share[0] / 2
+        if tree_sweeps and not sweeper and time.perf_counter() - t0 > tree_start * timeout:
+            sweeper.append(threading.Thread(target=sweep_rounds, name="hsvi-sweeps", daemon=True))
+            sweeper[0].start()
         lo0, up0 = lower.values(b0[None])[0], upper.values(b0[None])[0]
         history.append((time.perf_counter() - t0, float(lo0), float(up0)))
         if not path:
             break
+    stop.set()
+    if sweeper:
+        sweeper[0].join()
+        if len(sweeper) > 1:
+            raise sweeper[1]
     lo0, up0 = float(lower.values(b0[None])[0]), float(upper.values(b0[None])[0])
     policy = AlphaPolicy(lower.V.copy(), lower.act.copy(), tuple(model.actions))
     return HSVIResult(policy, lo0, up0, time.perf_counter() - t0, trials, counts["backups"],

@@ -298,7 +298,7 @@ def test_sweeps_keep_the_bounds_around_the_exact_value():
     must leave lower ≤ V* ≤ upper at b₀ and the upper bound above V* at every belief."""
     m = read_pomdp(DATA / "tiger.pomdp")
     G = exact_values(m.T, m.O, m.R, m.discount)
-    res = solve_hsvi(m, epsilon=0.0, timeout=1.5, tree_sweeps=0.9, tree_start=0.0)
+    res = solve_hsvi(m, epsilon=0.0, timeout=1.5, tree_sweeps=True, tree_start=0.0)
     assert res.sweep_backups > 0
     exact = exact_value_at(G, m.start)
     assert res.lower - SLACK <= exact <= res.upper + SLACK
