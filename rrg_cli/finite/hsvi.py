@@ -175,6 +175,11 @@ class _Lower:
                 self._Vt = np.ascontiguousarray(self.V.T)
             return self._Vt
 
+    def vectors(self) -> tuple[np.ndarray, np.ndarray]:
+        """(V, act) taken together (the sweeps' thread may add a vector between two reads)."""
+        with self.lock:
+            return self.V, self.act
+
     def values(self, B: np.ndarray) -> np.ndarray:
         """B: (m, S) beliefs (any scale) → (m,) max_α α·b."""
         return (B @ self.V.T).max(1)
@@ -648,11 +653,6 @@ class _Upper:
         self.lock = threading.RLock()
         self._pruning = threading.Lock()
 
-    @property
-    def v(self) -> np.ndarray:
-        """(k,) the points' values max_a q_i[a]."""
-        return self.q[: self.k].max(1)
-
     def action_values(self, B: np.ndarray) -> np.ndarray:
         """(m, A) per-action upper bounds at the rows of B (m, S) (homogeneous: any scale)."""
         B = np.ascontiguousarray(B, dtype=float)
@@ -795,7 +795,8 @@ class _Upper:
             return False
 
     def points(self) -> np.ndarray:
-        return self.P[: self.k]
+        with self.lock:
+            return self.P[: self.k]
 
     def prune(self) -> int:
         """Drop points that the other kept points already bound as tightly at their own belief.
@@ -1151,7 +1152,8 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         levels, reach, seen, total = [b0[None]], [np.ones(1)], set(), 1
         while total < batch_size and len(levels) < max_depth:
             B, w = levels[-1], reach[-1]
-            act = lower.act[(B @ lower.V.T).argmax(1)]
+            V, acts = lower.vectors()
+            act = acts[(B @ V.T).argmax(1)]
             kids, kw = [], []
             for b, a, p in zip(B, act, w):
                 C = (b @ T[a])[None, :] * bk.Ot[a]           # (Z, S) children of the action

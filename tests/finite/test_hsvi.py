@@ -362,3 +362,46 @@ def test_a_corner_point_keeps_the_points_vector_values():
             up.add(b / b.sum(), up.action_values((b / b.sum())[None])[0] - 1.0)
     assert up.add(np.eye(S)[2], up.Q[:, 2] - rng.uniform(0.5, 1.0, A))
     assert np.allclose(up.qb[: up.k], up.P[: up.k] @ up.Q.T)
+
+
+def test_the_upper_bound_stays_valid_while_threads_change_it():
+    """Readers on other threads never see a torn bound: with per-action linear values f_a
+    (convex, so any sawtooth over points q_i ≥ f_a(b_i) and vectors Q ≥ f_a(e_s) bounds them),
+    a writer adds points and corners and prunes while readers check U_a(x) ≥ f_a(x)."""
+    import threading
+
+    from rrg_cli.finite.hsvi import _Upper
+
+    rng = np.random.default_rng(5)
+    A, S = 3, 12
+    F = rng.uniform(-5, 5, (A, S))                       # f_a(x) = F_a·x
+    up = _Upper(F + 20.0)
+
+    def belief(r):
+        b = r.dirichlet(np.ones(S)) * (r.random(S) < 0.4)
+        return b / b.sum() if b.sum() > 0 else np.eye(S)[0]
+
+    stop, bad = threading.Event(), []
+
+    def reader(seed):
+        r = np.random.default_rng(seed)
+        while not stop.is_set():
+            X = np.stack([belief(r) for _ in range(256)])
+            if np.any(up.action_values(X) < X @ F.T - 1e-9):
+                bad.append(seed)
+
+    readers = [threading.Thread(target=reader, args=(i,)) for i in range(2)]
+    for t in readers:
+        t.start()
+    for i in range(3000):
+        b = belief(rng)
+        up.add(b, F @ b + rng.uniform(0, 0.5, A), check=False)
+        if i % 3 == 0:
+            s = rng.integers(S)
+            up.add(np.eye(S)[s], F[:, s] + rng.uniform(0, 20.0 * (1 - i / 3000), A))
+        if i % 500 == 499:
+            up.prune()
+    stop.set()
+    for t in readers:
+        t.join()
+    assert not bad and up.k > 0
