@@ -12,7 +12,7 @@ SCHEMA_VERSIONS = {
     "omega": 1,
     "sdf": 1,
     "mesh": 1,
-    "finite": 3,  # 2: HSVI trials sample observations (seeded), corner sweeps time-shared; 3: tree sweeps
+    "finite": 4,  # 2: HSVI trials sample observations (seeded), corner sweeps time-shared; 3: tree sweeps; 4: in a second thread
     "policy": 1,
     "collision": 1,
 }
