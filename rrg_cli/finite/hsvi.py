@@ -14,8 +14,11 @@ below ζ·gap(b₀)·γ^(−t) (HSVI2's adaptive precision, never below ε), and
 the way down and back. An upper backup at b also solves for b's own value where b's children
 contain b (self-loops, :meth:`_Backup.self_consistent`). Between trials a share of the time
 goes to batch (PBVI-style) lower backups over the belief tree of Γ's own greedy policy from b₀,
-deepest first, which carry new vectors back to b₀. The solver stops when the gap at b₀ is at most ε
-or the time limit is reached; the result is an :class:`AlphaPolicy`.
+deepest first, which carry new vectors back to b₀. After a fifth of the time, a second thread
+sweeps the upper bound (and Γ) over the upper bound's greedy belief trees from every corner and
+from b₀, deepest level first, on the core the trials leave idle; both bounds are shared under a
+lock. The solver stops when the gap at b₀ is at most ε or the time limit is reached; the result
+is an :class:`AlphaPolicy`.
 """
 
 from __future__ import annotations
@@ -464,7 +467,7 @@ def _upper_q_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Q, pbits, P, pidx, 
             q[j, a] = rb + gamma * total
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _prune_kernel(P, pbits, pidx, pn, base, gap, order, start, visit, v, kept):  # pragma: no cover
     """HSVI2's point pruning (:meth:`_Upper.prune`) without the (k, k) table of pair values.
 
@@ -1245,7 +1248,8 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         A round that cuts b₀'s gap by less than a tenth halves the share of this thread's time
         that the rounds may take (it waits in between); one that cuts more restores it. On
         RockSample[4,4] rounds cut 1–3 % each and their points slow every trial's sawtooth
-        (twice the points, half the trials: gap 0.33–0.37 at 10 s against 0.21–0.27 without).
+        (without this rule: twice the points, half the trials, gap 0.33–0.37 at 10 s against
+        0.21–0.27 without sweeps).
         """
         deadline, started, busy, share = t0 + timeout, time.perf_counter(), 0.0, 1.0
         try:
