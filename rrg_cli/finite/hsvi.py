@@ -371,6 +371,24 @@ def _indexed_sawtooth_kernel(X, xbits, P, pbits, pidx, pn, gap, order, start, ou
                         out[j, a] = v
 
 
+@numba.njit(cache=True, inline="always")
+def _successors(b, a, tptr, tt, tp, c, supp):  # pragma: no cover - compiled
+    """c ← b T_a over T's nonzeros (tptr/tt/tp, :func:`_sparse_rows`; c (S,) zero on entry) and
+    its support into supp; returns the support's size."""
+    S = c.shape[0]
+    for s in range(S):
+        bs = b[s]
+        if bs > 0.0:
+            for e in range(tptr[a, s], tptr[a, s + 1]):
+                c[tt[e]] += bs * tp[e]
+    k = 0
+    for t in range(S):
+        if c[t] > 0.0:
+            supp[k] = t
+            k += 1
+    return k
+
+
 @numba.njit(cache=True, nogil=True)
 def _upper_q_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Q, pbits, P, pidx, pn, gap, order, start,
                     q, pz):  # pragma: no cover - compiled
@@ -407,15 +425,8 @@ def _upper_q_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Q, pbits, P, pidx, 
             rb = 0.0
             for p in range(nb):
                 s = bsupp[p]
-                bs = B[j, s]
-                rb += R[a, s] * bs
-                for e in range(tptr[a, s], tptr[a, s + 1]):
-                    c[tt[e]] += bs * tp[e]
-            nc = 0
-            for t in range(S):
-                if c[t] > 0.0:
-                    csupp[nc] = t
-                    nc += 1
+                rb += R[a, s] * B[j, s]
+            nc = _successors(B[j], a, tptr, tt, tp, c, csupp)
             cnt[:] = 0
             for p in range(nc):
                 t = csupp[p]
@@ -549,16 +560,7 @@ def _lower_backup_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Vt, alpha, act
         value[j] = -np.inf
         for a in range(A):
             c[:] = 0.0
-            for s in range(S):
-                bs = B[j, s]
-                if bs > 0.0:
-                    for e in range(tptr[a, s], tptr[a, s + 1]):
-                        c[tt[e]] += bs * tp[e]
-            k = 0
-            for t in range(S):
-                if c[t] > 0.0:
-                    supp[k] = t
-                    k += 1
+            k = _successors(B[j], a, tptr, tt, tp, c, supp)
             pz[:] = 0.0
             seen[:] = False
             for q in range(k):
