@@ -353,40 +353,54 @@ def _indexed_sawtooth_kernel(X, xbits, P, pbits, pidx, pn, gap, order, start, ou
     visiting the lists of supp x finds every contained point once, and only ~1 % of the points
     are candidates on the box (against a containment test for every point).
     """
-    m, A = out.shape
-    S = X.shape[1]
+    m, S = X.shape
     base = out.copy()
+    supp = np.empty(S, np.int64)
     for j in range(m):
-        for s in range(S):
-            if X[j, s] <= 0.0:
+        n = _support_of(X[j], supp)
+        _listed_terms(X[j], xbits[j], supp, n, P, pbits, pidx, pn, gap, order, start, base[j], out[j])
+
+
+@numba.njit(cache=True, inline="always")
+def _listed_terms(x, xbits, supp, n, P, pbits, pidx, pn, gap, order, start, base, best):  # pragma: no cover
+    """best[a] ← min(best[a], base[a] + r_i(x) gap[i, a]) over the listed points i whose support
+    lies within x's (supp: the n states of x's support, xbits its bit set): the sawtooth at one
+    belief x (S,) through the point lists (see :func:`_indexed_sawtooth_kernel`)."""
+    A = best.shape[0]
+    for p in range(n):
+        t = supp[p]
+        for ii in range(start[t], start[t + 1]):
+            i = order[ii]
+            if not _within(pbits[i], xbits):
                 continue
-            for ii in range(start[s], start[s + 1]):
-                i = order[ii]
-                if not _within(pbits[i], xbits[j]):
-                    continue
-                r = _least_ratio(X[j], P[i], pidx[i], pn[i])
-                for a in range(A):
-                    v = base[j, a] + r * gap[i, a]
-                    if v < out[j, a]:
-                        out[j, a] = v
+            r = _least_ratio(x, P[i], pidx[i], pn[i])
+            for a in range(A):
+                v = base[a] + r * gap[i, a]
+                if v < best[a]:
+                    best[a] = v
 
 
 @numba.njit(cache=True, inline="always")
 def _successors(b, a, tptr, tt, tp, c, supp):  # pragma: no cover - compiled
     """c ← b T_a over T's nonzeros (tptr/tt/tp, :func:`_sparse_rows`; c (S,) zero on entry) and
     its support into supp; returns the support's size."""
-    S = c.shape[0]
-    for s in range(S):
+    for s in range(c.shape[0]):
         bs = b[s]
         if bs > 0.0:
             for e in range(tptr[a, s], tptr[a, s + 1]):
                 c[tt[e]] += bs * tp[e]
-    k = 0
-    for t in range(S):
-        if c[t] > 0.0:
-            supp[k] = t
-            k += 1
-    return k
+    return _support_of(c, supp)
+
+
+@numba.njit(cache=True, inline="always")
+def _support_of(x, supp):  # pragma: no cover - compiled
+    """The states where x (S,) > 0, into the first entries of supp (S,); returns how many."""
+    n = 0
+    for s in range(x.shape[0]):
+        if x[s] > 0.0:
+            supp[n] = s
+            n += 1
+    return n
 
 
 @numba.njit(cache=True, nogil=True)
@@ -416,11 +430,7 @@ def _upper_q_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Q, pbits, P, pidx, 
     base = np.empty(A)
     best = np.empty(A)
     for j in range(m):
-        nb = 0
-        for s in range(S):
-            if B[j, s] > 0.0:
-                bsupp[nb] = s
-                nb += 1
+        nb = _support_of(B[j], bsupp)
         for a in range(A):
             rb = 0.0
             for p in range(nb):
@@ -455,19 +465,8 @@ def _upper_q_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Q, pbits, P, pidx, 
                     xbits[t >> 6] |= np.uint64(1) << np.uint64(t & 63)
                     for h in range(A):
                         base[h] += Q[h, t] * v
-                for h in range(A):
-                    best[h] = base[h]
-                for p in range(n):
-                    t = cidx[z, p]
-                    for ii in range(start[t], start[t + 1]):
-                        i = order[ii]
-                        if not _within(pbits[i], xbits):
-                            continue
-                        r = _least_ratio(x, P[i], pidx[i], pn[i])
-                        for h in range(A):
-                            v = base[h] + r * gap[i, h]
-                            if v < best[h]:
-                                best[h] = v
+                best[:] = base
+                _listed_terms(x, xbits, cidx[z], n, P, pbits, pidx, pn, gap, order, start, base, best)
                 u = best[0]
                 for h in range(1, A):
                     if best[h] > u:
@@ -923,13 +922,24 @@ class _Backup:
         if reach is None:
             return q
         act = q.argmax(1)
-        p = pz[np.arange(m), act]                                       # (m, Z)
+        return (q, *self.children_of(B, act, reach, thr, pz[np.arange(m), act]))
+
+    def children_of(self, B: np.ndarray, act: np.ndarray, reach: np.ndarray, thr: float,
+                    p: np.ndarray | None = None):
+        """The children τ(b, act[j], z) of each row b of B (m, S) reached with probability
+        reach[j]·P(z | b, act[j]) ≥ thr: their beliefs (n, S), normalised, and reaches (n,),
+        row by row. p (m, Z): those P(z | b, act[j]), when known."""
+        if p is None:
+            p = np.empty((len(B), self.Z))
+            for a in np.unique(act):
+                rows = act == a
+                p[rows] = (B[rows] @ self.T[a]) @ self.Ot[a].T
         j, z = np.nonzero((p > 1e-15) & (reach[:, None] * p >= thr))
         X = np.empty((len(j), B.shape[1]))
         for a in np.unique(act[j]):
             rows = np.flatnonzero(act[j] == a)
             X[rows] = (B[j[rows]] @ self.T[a]) * self.Ot[a, z[rows]] / p[j[rows], z[rows], None]
-        return q, X, reach[j] * p[j, z]
+        return X, reach[j] * p[j, z]
 
     def _sparse_q(self, B, Q, points, lists, q, pz) -> None:
         """:func:`_upper_q_kernel` at the rows of B with a snapshot of the bound
@@ -1125,10 +1135,11 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
     def lower_level(B: np.ndarray, halted=None) -> None:
         """Back Γ up at every row of B (m, S), adding the vectors that raise the bound there; on
         two threads, or (``halted`` given) on this one, 512 rows at a time until halted()."""
-        for lo in range(0, len(B), len(B) if halted is None else 512):
+        step = max(len(B), 1) if halted is None else 512
+        for lo in range(0, len(B), step):
             if halted is not None and halted():
                 return
-            Bc = B[lo: lo + (len(B) if halted is None else 512)]
+            Bc = B[lo: lo + step]
             before = lower.values(Bc)
             alpha, act, value, _ = bk.lower_backups(Bc, lower, threads=halted is None)
             for j in np.flatnonzero(value > before + 1e-12):
@@ -1147,6 +1158,33 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
                 counts["pruned_points"] += dropped
                 next_upper_prune[0] = max(256, int(1.5 * upper.k))
 
+    def grow_tree(roots: np.ndarray, children, limit: int, depth: int, until: float = np.inf):
+        """The levels of a belief tree from the rows of roots (m, S), a list of (n, S) arrays:
+        children(B, w) gives the children (n, S) and reaches (n,) of a level B whose beliefs are
+        reached with probabilities w (None: give up, and so does this). A belief met before (to
+        1e-10) is not grown again; at most ``limit`` beliefs and ``depth`` levels below the
+        roots, and no new level after the time ``until``."""
+        levels, reach, total = [roots], [np.ones(len(roots))], len(roots)
+        seen = {np.round(x, 10).tobytes() for x in roots}
+        while total < limit and len(levels) <= depth and time.perf_counter() < until:
+            grown = children(levels[-1], reach[-1])
+            if grown is None:
+                return None
+            X, w = grown
+            fresh = []
+            for i, x in enumerate(X):
+                key = np.round(x, 10).tobytes()
+                if key not in seen:
+                    seen.add(key)
+                    fresh.append(i)
+            if not fresh:
+                break
+            fresh = fresh[: limit - total]
+            levels.append(X[fresh])
+            reach.append(w[fresh])
+            total += len(fresh)
+        return levels
+
     def batch_backups() -> None:
         """Back Γ up over the belief tree of its own greedy policy from b₀ (the beliefs reached
         with probability ≥ 1e-4, at most ``batch_size``), deepest level first, so that a vector
@@ -1154,27 +1192,12 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         along their own paths, and the greedy policy on Γ simulates well above V̲(b₀)."""
         t = time.perf_counter()
         lo_before = lower.values(b0[None])[0]
-        levels, reach, seen, total = [b0[None]], [np.ones(1)], set(), 1
-        while total < batch_size and len(levels) < max_depth:
-            B, w = levels[-1], reach[-1]
+
+        def greedy_children(B, w):
             V, acts = lower.vectors()
-            act = acts[(B @ V.T).argmax(1)]
-            kids, kw = [], []
-            for b, a, p in zip(B, act, w):
-                C = (b @ T[a])[None, :] * bk.Ot[a]           # (Z, S) children of the action
-                pz = C.sum(1)
-                for z in np.flatnonzero(pz * p > 1e-4):
-                    x = C[z] / pz[z]
-                    key = np.round(x, 10).tobytes()
-                    if key not in seen:
-                        seen.add(key)
-                        kids.append(x)
-                        kw.append(p * pz[z])
-            if not kids:
-                break
-            levels.append(np.array(kids[: batch_size - total]))
-            reach.append(np.array(kw[: batch_size - total]))
-            total += len(levels[-1])
+            return bk.children_of(B, acts[(B @ V.T).argmax(1)], w, 1e-4)
+
+        levels = grow_tree(b0[None], greedy_children, batch_size, max_depth)
         for B in reversed(levels):
             lower_level(B)
             counts["batch_backups"] += len(B)
@@ -1204,33 +1227,21 @@ def solve_hsvi(model: POMDP, epsilon: float = 1e-3, timeout: float = 10.0,
         def halted() -> bool:
             return stop.is_set() or time.perf_counter() > deadline
 
-        levels, reach, total = [roots], [np.ones(len(roots))], len(roots)
-        seen = {np.round(x, 10).tobytes() for x in roots}
-        deepest_q = None  # the deepest level's Q-values, when the growth computed them last
-        while total < limit and len(levels) <= depth and time.perf_counter() < grow_until:
-            B, w = levels[-1], reach[-1]
+        last = [None, None]  # the last level grown from and its Q-values
+
+        def greedy_children(B, w):
             grown = bk.upper_q(B, upper, w, thr, threads=False, halted=halted)
             if grown is None:
-                return
-            deepest_q, X, xw = grown
-            kids, kw = [], []
-            for x, p in zip(X, xw):
-                key = np.round(x, 10).tobytes()
-                if key not in seen:
-                    seen.add(key)
-                    kids.append(x)
-                    kw.append(p)
-            if not kids:
-                break
-            deepest_q = None
-            kids = kids[: limit - total]
-            levels.append(np.array(kids))
-            reach.append(np.array(kw[: len(kids)]))
-            total += len(kids)
+                return None
+            last[:] = B, grown[0]
+            return grown[1:]
+
+        levels = grow_tree(roots, greedy_children, limit, depth, grow_until)
+        if levels is None:
+            return
         for B in reversed(levels):
-            # the deepest level's children are new: no backup has touched them since its Q-values
-            q = deepest_q if deepest_q is not None and B is levels[-1] else \
-                bk.upper_q(B, upper, threads=False, halted=halted)
+            # a deepest level that grew no children was backed up by the growth itself
+            q = last[1] if B is last[0] is levels[-1] else bk.upper_q(B, upper, threads=False, halted=halted)
             if q is None or halted():
                 return
             upper.add_many(B, q)
