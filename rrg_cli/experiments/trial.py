@@ -22,7 +22,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..backends import make_backend
+from ..backends import make_backend, world_fingerprint
 from ..core.backend import within_goal_tolerance
 from ..core.configio import project_root
 from ..core.errors import RrgError
@@ -59,7 +59,8 @@ def object_inputs(object_path: str, level: str) -> dict:
 
 
 def trial_key(spec: TrialSpec, inputs: dict) -> str:
-    """sha256 of everything that determines the trial (``inputs``: :func:`object_inputs`).
+    """sha256 of everything that determines the trial (``inputs``: :func:`object_inputs`), the
+    world's behaviour version among it (a changed world reruns its trials).
 
     The planner's thread count is left out: the search's answer does not depend on it."""
     planner = json.loads(spec.planner)
@@ -67,7 +68,7 @@ def trial_key(spec: TrialSpec, inputs: dict) -> str:
     return cache_key("trial", {
         **inputs, "planner": planner, "strategy": spec.strategy, "horizon": spec.horizon, "leaf": spec.leaf,
         "delta": spec.delta, "uncertainty": spec.uncertainty, "backend": spec.backend, "seed": spec.seed,
-        "transition": spec.transition,
+        "transition": spec.transition, "world": world_fingerprint(spec.backend),
     })
 
 

@@ -77,3 +77,11 @@ def test_object_inputs_follow_the_object_file_and_its_artifacts(trial_box):
     assert moved["mesh"] != after["mesh"]
     # a WRT edit changes that WRT's Ω key (and with the mesh, all of them)
     assert all(moved["omega"][w] != after["omega"][w] for w in ("goal", "info1"))
+
+
+def test_a_new_world_version_changes_the_key(spec, monkeypatch):
+    from rrg_cli.backends import geometric
+
+    before = trial_key(spec, INPUTS)
+    monkeypatch.setattr(geometric, "WORLD_VERSION", geometric.WORLD_VERSION + 1)
+    assert trial_key(spec, INPUTS) != before

@@ -30,7 +30,12 @@ from .world import DT, World
 # --- speeds. Chosen so that nothing moves more than about 1 mm per 1/240 s step: discrete
 # collision detection then cannot pass a 2 cm finger through a 1 cm handle (measured in
 # issue 4). The thesis gives no speeds (its 10-action grasps took half an hour, §4.1.4).
-ARM_SPEED = 0.24  # m/s of the palm on guarded and Cartesian moves: 1 mm per step. Chosen
+ARM_SPEED = 0.24  # m/s of the palm on unguarded Cartesian moves: 1 mm per step. Chosen
+GUARDED_SPEED = 0.05  # m/s of the palm on guarded moves, where it may strike the object.
+#                       An object struck at speed v slides v²/(2μg) further after the hand has
+#                       stopped: at 0.24 m/s the box (μ 0.25 on the table) slid 5–11 mm on
+#                       every sweep, unsensed, and RRG-Info at low uncertainty fell to 0/20; at
+#                       0.05 m/s the slide is ≤ 0.5 mm (≤ 0.2 mm travel per step). Chosen
 ROTATION_REACH = 0.15  # m: a palm turn of 1 rad counts as 15 cm of travel, so the fingertips
 #                        (12.8 cm from the palm) also move ≤ 1 mm per step. Chosen
 TRANSFER_SPEED = 1.2  # rad/s of the fastest joint on moves between WRTs. Chosen: below the
@@ -88,9 +93,9 @@ def shifted(T: np.ndarray, d) -> np.ndarray:
     return out
 
 
-def dense_targets(robot: Robot, qs: np.ndarray, cartesian: bool) -> np.ndarray:
+def dense_targets(robot: Robot, qs: np.ndarray, cartesian: bool, speed: float = ARM_SPEED) -> np.ndarray:
     """Joint targets per simulation step along the joint path qs (m, 7): the palm moves
-    ≤ ARM_SPEED·DT per step (``cartesian``), or the fastest joint ≤ TRANSFER_SPEED·DT. -> (n, 7)."""
+    ≤ speed·DT per step (``cartesian``), or the fastest joint ≤ TRANSFER_SPEED·DT. -> (n, 7)."""
     qs = np.asarray(qs, float)
     if len(qs) < 2:
         return qs
@@ -99,7 +104,7 @@ def dense_targets(robot: Robot, qs: np.ndarray, cartesian: bool) -> np.ndarray:
         d = np.linalg.norm(np.diff(T[:, :3, 3], axis=0), axis=1)
         R = np.einsum("nji,njk->nik", T[:-1, :3, :3], T[1:, :3, :3])
         ang = np.arccos(np.clip((np.trace(R, axis1=1, axis2=2) - 1) / 2, -1, 1))
-        n = np.maximum(1, np.ceil(np.maximum(d, ROTATION_REACH * ang) / (ARM_SPEED * DT))).astype(int)
+        n = np.maximum(1, np.ceil(np.maximum(d, ROTATION_REACH * ang) / (speed * DT))).astype(int)
     else:
         n = np.maximum(1, np.ceil(np.abs(np.diff(qs, axis=0)).max(axis=1) / (TRANSFER_SPEED * DT))).astype(int)
     out = [qs[:1]]
@@ -207,16 +212,17 @@ class Controller:
         at the first step where one lies on a sensor region (within CONTACT_SLACK, any force)
         the arm is servoed to the joint angles it has then. Measured (25 stops: every WRT of
         the powerdrill, box, Brita and can at three true poses, the palm's travel from the
-        contact step for 240 further steps): the palm comes to rest 0.0–0.3 mm beyond the
-        contact step's pose within 0–5 steps (≤ 21 ms). But the contact step is already an
-        impact — the arm arrives at ~0.23 m/s and does not yield: Bullet's normal force over
-        that step was 7–290 N (median 30 N), and the object struck moved 0–11 mm in all
-        (sweeps' outer-pad hits 5–11 mm, the others ≤ 2.4 mm), most of it after the hand stopped.
+        contact step for 240 further steps, at the former 0.24 m/s): the palm comes to rest
+        0.0–0.3 mm beyond the contact step's pose within 0–5 steps (≤ 21 ms). But the contact
+        step is already an impact — the arm does not yield: Bullet's normal force over that
+        step was 7–290 N (median 30 N), and the object struck moved 0–11 mm in all (sweeps'
+        outer-pad hits 5–11 mm, the others ≤ 2.4 mm), most of it sliding after the hand had
+        stopped. Hence guarded moves run at GUARDED_SPEED.
         """
         w = self.world
         visited = [w.arm_q()]
         fingers = {l for ls in w.finger_links for l in ls} | {w.palm_link}
-        for q in dense_targets(self.robot, path, cartesian=True):
+        for q in dense_targets(self.robot, path, cartesian=True, speed=GUARDED_SPEED):
             self.hold_arm(q)
             w.step()
             visited.append(w.arm_q())

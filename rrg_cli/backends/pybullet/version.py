@@ -3,7 +3,8 @@
 Bump WORLD_VERSION whenever a change alters what the world does — its physics constants, how
 the sensors are read, how the arm and fingers move, the judge's facts — so that calibrations
 made in the old world are redone (``backends.world_fingerprint``). 2: sensors read once the
-hand has come to rest; one reorientation rule (two fingers holding).
+hand has come to rest; one reorientation rule (two fingers holding). 3: guarded moves at
+5 cm/s (control.GUARDED_SPEED), not 24 cm/s.
 """
 
-WORLD_VERSION = 2
+WORLD_VERSION = 3
