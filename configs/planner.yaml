@@ -33,3 +33,12 @@ search:                          # §3.2, §3.11
   delta: 0.1                     # declare success when P_b(G) > 1 - δ
   max_actions: 10
   threads: 2                     # the root's branches are valued on this many threads (1: none)
+  catastrophic: true             # §5.2.1 R_τ: a first touch by an unsensed part of the hand counts as failure
+resolution:                      # §4.2, §5.2.1: the variable-resolution belief (rrg_cli/wrt/resolution.py)
+  enabled: true                  # false: the preset's fixed grid throughout (the thesis's choice)
+  fine_spacing: [0.0025, 0.0025, 0.025]  # m, m, rad: x, y at the low grid's 0.25 cm
+  fine_shape: [31, 31, 41]       # ±3.9 cm, ±3.9 cm, ±0.5 rad about the estimate
+  switch_mass: 1.0e-6            # move to the fine grid when at most this lies outside it
+  back_mass: 1.0e-3              # move back when more than this lies on its border cells
+  border_cells: 2
+  method: refilter               # refilter: replay the observations on the fine grid | resample
