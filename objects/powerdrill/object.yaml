@@ -24,10 +24,14 @@ goal:                          # Fig. 4-5: 1 cm, 1 cm, 0.1 rad, contacts require
   x_tol: 0.01
   y_tol: 0.01
   theta_tol: 0.1
-  contacts:                    # F3 on the +y side of the handle, F1 and F2 wrapping the -y side (normal: the side, ±60°)
-    - {sensors: [f3_prox_pad, f3_dist_pad, f3_tip], near: [0.0, 0.02, 0.135], radius: 0.04, normal: [0, 1, 0]}
-    - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [0.0, -0.02, 0.11], radius: 0.04, normal: [0, -1, 0]}
-    - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0.0, -0.02, 0.16], radius: 0.04, normal: [0, -1, 0]}
+  # F3 on the +y side of the handle, F1 and F2 wrapping the -y side. "Side" is ±80° about ±y:
+  # a finger wrapping the handle's far face leans only 25–65° off its side (App. C contacts
+  # at 5–7.5 mm offsets), and with ±60° the planner's goal region held ±5 mm in y, half the
+  # 1 cm tolerance that PyBullet's grasps meet (calibration goal map)
+  contacts:
+    - {sensors: [f3_prox_pad, f3_dist_pad, f3_tip], near: [0.0, 0.02, 0.135], radius: 0.04, normal: [0, 1, 0], max_angle: 1.3963}
+    - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [0.0, -0.02, 0.11], radius: 0.04, normal: [0, -1, 0], max_angle: 1.3963}
+    - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0.0, -0.02, 0.16], radius: 0.04, normal: [0, -1, 0], max_angle: 1.3963}
 wrts:
   # Power grasp from behind: palm +z along +x (rpy 0, π/2, 0: thumb +y), handle 3 cm in front
   # of the palm face. Starts 12 cm above the drill (outside the 95 % region, App. B.1.1), drops
