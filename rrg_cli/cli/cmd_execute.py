@@ -111,7 +111,7 @@ def run(object_name: str, strategy: str, horizon: Optional[int], backend_name: s
         console.print(f"{'step':>4} {'WRT':<16} {'contacts':>8} {'entropy':>8} {'P(G)':>6} {'plan s':>7} {'exec s':>7} {'update s':>8}")
 
     def on_step(s, *_):  # the loop passes the step and the belief after it
-        log.append({"type": "step", **{k: v for k, v in asdict(s).items() if k != "belief_xy"}})
+        log.append({"type": "step", **{k: v for k, v in asdict(s).items() if k not in ("belief_xy", "picture")}})
         if not json_out:
             console.print(f"{s.index:>4} {s.wrt:<16} {s.contacts:>8} {s.entropy:>8.2f} {s.p_goal:>6.2f} "
                           f"{s.plan_seconds:>7.2f} {s.execute_seconds:>7.2f} {s.update_seconds:>8.3f}")

@@ -50,6 +50,9 @@ class StepRecord:
     resolution: str = "coarse"  # the grid the belief is on after the step (coarse or fine)
     values: dict = field(default_factory=dict)
     belief_xy: list | None = None  # the belief summed over θ, for pictures
+    # for pictures: the grid belief_xy lies on (centre, spacing, shape: it changes with the
+    # resolution) and the object's pose after the step where the world knows it
+    picture: dict | None = None
 
 
 @dataclass
@@ -72,6 +75,7 @@ class TrialResult:
         d = asdict(self)
         for s in d["steps"]:
             s.pop("belief_xy", None)
+            s.pop("picture", None)
         return d
 
 
@@ -222,6 +226,7 @@ def run_trial(
             plan_seconds=plan_s, execute_seconds=exec_s, update_seconds=upd_s,
             zero_likelihood=zero, risk=risk, resolution=resolution, values=info.get("values", {}),
             belief_xy=belief.probs.sum(axis=2).tolist() if keep_beliefs else None,
+            picture=_picture_frame(belief, backend) if keep_beliefs else None,
         )
         steps.append(rec)
         if on_step:
@@ -268,6 +273,14 @@ def run_trial(
         grid={"centre": belief.centre.tolist(), "spacing": belief.spacing.tolist(), "shape": list(belief.shape)},
         final_mls=final_e.tolist(), details=outcome.details,
     )
+
+
+def _picture_frame(belief, backend) -> dict:
+    """The belief's grid and, if the world can tell, the object's pose now (a pushed object
+    is no longer where the trial put it)."""
+    truth = getattr(backend, "true_pose", None)
+    return {"centre": belief.centre.tolist(), "spacing": belief.spacing.tolist(), "shape": list(belief.shape),
+            "true_pose": None if truth is None else [float(v) for v in truth()]}
 
 
 def sample_true_pose(cfg: ObjectConfig, level: str, seed: int) -> np.ndarray:

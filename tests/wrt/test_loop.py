@@ -121,6 +121,25 @@ def test_the_belief_moves_to_the_fine_grid_once_it_fits_and_declares_there(box_c
     assert set(coarse_only) == {"coarse"}
 
 
+def test_each_steps_picture_is_drawn_on_its_own_grid_with_the_objects_pose_then(box_cfg, tmp_path):
+    """A picture after the switch to the fine grid spans the fine grid, not the coarse one."""
+    from rrg_cli.report.pictures import belief_pictures
+
+    model = planning_model(box_cfg, "high")
+    fine = planning_model(box_cfg, "low", coarse=model)
+    backend = make_backend("geometric", box_cfg, seed=2)
+    result = run_trial(box_cfg, model, "rrg-goal", backend, np.array([0.012, 0.004, 0.06]), seed=2,
+                       fine_model=fine, keep_beliefs=True)
+    for step in result.steps:
+        frame = step.picture
+        assert np.shape(step.belief_xy) == tuple(frame["shape"][:2])
+        spacing = fine.params.resolution.fine_spacing if step.resolution == "fine" else BeliefGrid.from_preset(box_cfg, "high").spacing
+        assert np.allclose(frame["spacing"], spacing)
+    assert result.steps[-1].picture["true_pose"] == pytest.approx(list(backend.true_pose()))
+    assert "picture" not in result.summary()["steps"][0]
+    assert len(belief_pictures(result, box_cfg.goal, tmp_path)) == len(result.steps)
+
+
 def test_the_observer_sees_each_steps_updated_belief(box_cfg):
     model = planning_model(box_cfg, "high")
     seen = []
