@@ -32,7 +32,8 @@ def calibration_inputs(cfg: ObjectConfig, backend: str) -> dict:
         "mesh": model.mesh_digest,
         "hand": model.hand_config.model_dump(mode="json", exclude={"path"}),
         "hand_points": hand_layout(model.hand),  # the goal map's simulated contacts use them
-        "robot": load_robot().model_dump(mode="json"),
+        # not where the project lies: a clone elsewhere keeps its calibrations
+        "robot": load_robot().model_dump(mode="json", exclude={"path"}),
         "world": world_fingerprint(backend),
     }
 

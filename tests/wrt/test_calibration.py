@@ -91,3 +91,21 @@ def test_calibrate_command_keys_and_cache(tmp_path, small_box):
     assert Path(out["artifact"]).is_file()
     again = json.loads(subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600).stdout)
     assert again["cached"] and again["artifact"] == out["artifact"] and again["params"] == out["params"]
+
+
+def test_the_calibration_key_does_not_depend_on_where_the_project_lies(small_box, tmp_path, monkeypatch):
+    # a clone in another folder (or a snapshot of the checkout) must find the same artifacts
+    import shutil
+
+    from rrg_cli.core import robot_config
+    from rrg_cli.core.object_config import load_object
+    from rrg_cli.experiments import calibrate
+
+    cfg = load_object(small_box("keybox"))
+    here = calibrate.calibration_inputs(cfg, "pybullet")
+    moved = tmp_path / "elsewhere" / "robot.yaml"
+    moved.parent.mkdir()
+    shutil.copy(robot_config.project_root() / "configs" / "robot.yaml", moved)
+    original = robot_config.load_robot
+    monkeypatch.setattr(calibrate, "load_robot", lambda path=None: original(moved))
+    assert calibrate.calibration_inputs(cfg, "pybullet") == here
