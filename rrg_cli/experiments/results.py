@@ -46,7 +46,7 @@ SCHEMA = pa.schema([
     ("seed", pa.int64()), ("threads", _i32), ("status", _str), ("error", _str),
     ("success", pa.bool_()), ("declared_success", pa.bool_()), ("outcome", _str), ("actions", _i32),
     ("seconds", _f64), ("true_pose", _vec), ("final_mls", _vec), ("details", _str), ("planner", _str),
-    ("host", _str), ("finished", _f64), ("steps", pa.list_(STEP)),
+    ("host", _str), ("finished", _f64), ("transition_source", _str), ("steps", pa.list_(STEP)),
 ])
 
 

@@ -40,6 +40,8 @@ def test_json_keys_and_a_rerun_reuses_every_finished_trial(config, tmp_path, cap
         assert set(row) == ROW_KEYS and row["trials"] == 2 and row["object"] == "trialbox"
         assert 0 <= row["success_rate"] <= 1
     assert first["summary"][0]["mean_actions"] == 1.0 and first["summary"][0]["declared_rate"] == 0.0
+    # each record says which transition model planned it (no calibration here: the prior)
+    assert {r["transition_source"] for r in ResultStore(results).records()} == {"default"}
     again = run(["experiment", str(config()), "--results", str(results), "--workers", "1", "--json"], capsys)
     assert (again["ran"], again["reused"]) == (0, 6) and again["summary"] == first["summary"]
     # more seeds: only the new trials run

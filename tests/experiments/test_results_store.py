@@ -7,7 +7,7 @@ import warnings
 import pyarrow.dataset as ds
 import pytest
 
-from rrg_cli.experiments.results import ResultsMissWarning, ResultStore
+from rrg_cli.experiments.results import RECORD_SCHEMA, ResultsMissWarning, ResultStore
 
 
 def _exited_pid() -> int:
@@ -23,7 +23,7 @@ def record(key: str, status: str = "ok", **extra) -> dict:
             "plan_seconds": 0.1, "execute_seconds": 0.2, "update_seconds": 0.05, "feasibility_seconds": 0.01,
             "zero_likelihood": False, "values": {"goal": 0.3, "info1": 0.35}, "true_pose": [0.01, 0.0, 0.1],
             "mls": [0.0, 0.0, 0.0], "p_goal_truth": 0.5, "p_box": 0.45}
-    return {"key": key, "schema": 1, "experiment": "t", "object": "box", "strategy": "rrg-info", "uncertainty": "high",
+    return {"key": key, "schema": RECORD_SCHEMA, "experiment": "t", "object": "box", "strategy": "rrg-info", "uncertainty": "high",
             "horizon": 2, "leaf": "success", "delta": 0.1, "backend": "geometric", "seed": 0, "threads": 1,
             "status": status, "error": None, "success": True, "declared_success": False, "outcome": "success",
             "actions": 1, "seconds": 1.0, "true_pose": [0.01, 0.0, 0.1], "final_mls": [0.0, 0.0, 0.0], "details": "{}",
