@@ -22,7 +22,8 @@ def record(key: str, status: str = "ok", **extra) -> dict:
             "entropy": 3.5, "mean": [0.0, 0.01, 0.0], "cov": [[1e-4, 0, 0], [0, 1e-4, 0], [0, 0, 1e-2]], "p_goal": 0.4,
             "plan_seconds": 0.1, "execute_seconds": 0.2, "update_seconds": 0.05, "feasibility_seconds": 0.01,
             "zero_likelihood": False, "values": {"goal": 0.3, "info1": 0.35}, "true_pose": [0.01, 0.0, 0.1],
-            "mls": [0.0, 0.0, 0.0], "p_goal_truth": 0.5, "p_box": 0.45}
+            "mls": [0.0, 0.0, 0.0], "p_goal_truth": 0.5, "p_box": 0.45,
+            "risk": 0.02, "resolution": "fine"}
     return {"key": key, "schema": RECORD_SCHEMA, "experiment": "t", "object": "box", "strategy": "rrg-info", "uncertainty": "high",
             "horizon": 2, "leaf": "success", "delta": 0.1, "backend": "geometric", "seed": 0, "threads": 1,
             "status": status, "error": None, "success": True, "declared_success": False, "outcome": "success",
@@ -37,6 +38,7 @@ def test_a_record_round_trips_with_its_steps(tmp_path):
     assert back["key"] == "a" * 64 and back["steps"][0]["sensors"] == ["f1_tip", "palm"]
     assert dict(back["steps"][0]["values"]) == {"goal": 0.3, "info1": 0.35}
     assert back["steps"][0]["cov"][2][2] == pytest.approx(1e-2)
+    assert (back["steps"][0]["risk"], back["steps"][0]["resolution"]) == (0.02, "fine")
     assert store.status("a" * 64) == "ok" and store.status("b" * 64) is None
 
 
