@@ -37,13 +37,18 @@ def _digests(folder: Path) -> dict[str, str]:
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in folder.glob("*.parquet")}
 
 
-@pytest.mark.slow
-def test_sigkill_half_way_then_rerun_loses_and_duplicates_nothing(trial_box, write_experiment, tmp_path):
-    config = write_experiment({"objects": [str(trial_box)], "backend": "geometric", "seeds": {"count": 8},
+def _sweep(trial_box, write_experiment, tmp_path, seeds: int) -> tuple[list[str], Path]:
+    """The command of a two-worker geometric sweep (rrg-goal, rrg-info H = 1) and its folder."""
+    config = write_experiment({"objects": [str(trial_box)], "backend": "geometric", "seeds": {"count": seeds},
                                "strategies": ["rrg-goal", {"strategy": "rrg-info", "horizon": 1}]})
     results = tmp_path / "results"
-    cmd = [sys.executable, "-m", "rrg_cli", "experiment", str(config), "--results", str(results), "--workers", "2",
-           "--json"]
+    return [sys.executable, "-m", "rrg_cli", "experiment", str(config), "--results", str(results), "--workers", "2",
+            "--json"], results
+
+
+@pytest.mark.slow
+def test_sigkill_half_way_then_rerun_loses_and_duplicates_nothing(trial_box, write_experiment, tmp_path):
+    cmd, results = _sweep(trial_box, write_experiment, tmp_path, seeds=8)
     env = dict(os.environ)  # RRG_CACHE points into tmp_path (small_box)
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 300
@@ -90,11 +95,7 @@ def _pool_workers(pid: int) -> list[int]:
 
 @pytest.mark.slow
 def test_a_worker_killed_mid_sweep_fails_only_its_trials_and_the_sweep_goes_on(trial_box, write_experiment, tmp_path):
-    config = write_experiment({"objects": [str(trial_box)], "backend": "geometric", "seeds": {"count": 6},
-                               "strategies": ["rrg-goal", {"strategy": "rrg-info", "horizon": 1}]})
-    results = tmp_path / "results"
-    cmd = [sys.executable, "-m", "rrg_cli", "experiment", str(config), "--results", str(results), "--workers", "2",
-           "--json"]
+    cmd, results = _sweep(trial_box, write_experiment, tmp_path, seeds=6)
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 300
     while len(list(results.glob("*.parquet"))) < 2 or len(_pool_workers(proc.pid)) < 2:

@@ -145,7 +145,7 @@ def test_kernels_see_one_array_type_per_argument(robot):
     # feasibility may not need forward kinematics; the search and the worlds do, one
     # configuration or a batch at a time (run alone, nothing else here called it)
     robot.fk(np.zeros(7))
-    robot.fk(np.zeros((5, 7))[:, ::1])
+    robot.fk(np.zeros((5, 7)))
     for name in ("ik_solutions", "cartesian_path", "consistent_chain", "table_overlaps", "interpolate", "fk_frames", "palm_poses"):
         sigs = getattr(kernels, name).signatures
         assert len(sigs) == 1, (name, sigs)
