@@ -42,3 +42,5 @@ resolution:                      # §4.2, §5.2.1: the variable-resolution belie
   back_mass: 1.0e-3              # move back when more than this lies on its border cells
   border_cells: 2
   method: refilter               # refilter: replay the observations on the fine grid | resample
+goal:                            # §3.4.2: what a calibrated goal grasp counts as success (rrg_cli/wrt/goal_reliability.py)
+  condition: reliability         # reliability: P(G) weighs each pose by its measured success | scaled | tolerance (the thesis's)

@@ -15,7 +15,7 @@ def calibrate(
     backend: str = typer.Option("pybullet", "--backend", help="The world to fit: pybullet or geometric."),
     uncertainty: str = typer.Option("high", "--uncertainty", help="Preset the object's poses are drawn from."),
     trials: int = typer.Option(20, "--trials", min=1, max=10000, help="Executions per WRT."),
-    goal_trials: int = typer.Option(60, "--goal-trials", min=1, max=10000,
+    goal_trials: int = typer.Option(120, "--goal-trials", min=1, max=10000,
                                     help="Goal grasps mapping the goal region and one cell beyond."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seeds every pose drawn and the world's noise."),
     force: bool = typer.Option(False, "--force", help="Recalibrate even if the artifact is up to date."),
@@ -48,6 +48,7 @@ def calibrate(
         "cached": run.cached, "goal_agreement_nominal": res["goal_agreement_nominal"],
         "goal_scale": res["goal_scale"], "candidates": res["candidates"], "unsensed_moves": res["unsensed_moves"],
         "per_wrt": res.get("per_wrt", {}),
+        "goal_reliability": res.get("goal_reliability", {}),
     }
     if json_out:
         emit_json(payload)
@@ -64,6 +65,10 @@ def calibrate(
     t.add_row("unsensed shoves (no push, moved > 5 mm)", str(res["unsensed_moves"]))
     t.add_row("goal agreement: nominal → fitted", f"{res['goal_agreement_nominal']:.2f} → {res['goal_agreement']:.2f}")
     t.add_row("goal tolerance scale (x, y, θ)", ", ".join(f"{v:g}" for v in res["goal_scale"]))
+    rel = res.get("goal_reliability", {})
+    if rel:
+        t.add_row("goal grasp: successes / samples, fitted P(success) at the estimate",
+                  f"{rel['successes']} / {rel['samples']}, {rel['at_centre']:.2f}")
     for w, v in res.get("per_wrt", {}).items():
         q = v["params"]
         t.add_row(f"  {w}: p_bump, σ_s, σ_b", f"{q['p_bump']:.2f}, {q['sigma_stay'] * 1000:.1f} mm, {q['sigma_bump'] * 1000:.1f} mm")

@@ -90,10 +90,10 @@ def run(object_name: str, strategy: str, horizon: Optional[int], backend_name: s
         params = with_search(params, delta=delta)
     choice = resolve_transition(cfg, backend_name, transition, params)
     model = planning_model(cfg, uncertainty, choice.params, goal=choice.goal_of(cfg),
-                           transitions=choice.transitions)
+                           transitions=choice.transitions, goal_reliability=choice.goal_reliability)
     # the variable-resolution belief plans on the low-uncertainty grid's Ω once it is fine
     fine = (planning_model(cfg, "low", choice.params, goal=choice.goal_of(cfg), coarse=model,
-                           transitions=choice.transitions)
+                           transitions=choice.transitions, goal_reliability=choice.goal_reliability)
             if uncertainty == "high" and choice.params.resolution.enabled else None)
     backend = make_backend(backend_name, cfg, seed=seed, gui=gui, record=record)
     try:

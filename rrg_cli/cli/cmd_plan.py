@@ -50,7 +50,7 @@ def plan(
 
     choice = resolve_transition(cfg, backend, transition)
     model = planning_model(cfg, uncertainty, choice.params, goal=choice.goal_of(cfg),
-                           transitions=choice.transitions)
+                           transitions=choice.transitions, goal_reliability=choice.goal_reliability)
     planner = make_planner(strategy, model, horizon, leaf)
     belief = BeliefGrid.from_preset(cfg, uncertainty)
     action, info = planner.decide(belief)

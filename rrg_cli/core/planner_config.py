@@ -72,12 +72,21 @@ class ResolutionParams(Strict):
     method: Literal["refilter", "resample"] = "refilter"
 
 
+class GoalParams(Strict):
+    # what a calibrated goal grasp counts as success in P_b(G) (§3.4.2): 'reliability' weighs
+    # each relative pose by the calibration's fitted chance of real success
+    # (rrg_cli/wrt/goal_reliability.py); 'scaled' is the tolerance box the calibration rescaled;
+    # 'tolerance' is the object's own box (the thesis's). Without a calibration: 'tolerance'.
+    condition: Literal["reliability", "scaled", "tolerance"] = "reliability"
+
+
 class PlannerConfig(Strict):
     belief: BeliefParams
     transition: TransitionParams
     clustering: ClusteringParams
     search: SearchParams
     resolution: ResolutionParams = ResolutionParams()
+    goal: GoalParams = GoalParams()
 
 
 def load_planner(path: str | Path | None = None) -> PlannerConfig:

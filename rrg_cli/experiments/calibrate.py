@@ -7,7 +7,7 @@ only talks to it through the backend contract; a lab's robot driver is calibrate
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -17,7 +17,8 @@ from ..core.errors import ConfigError
 from ..core.object_config import ObjectConfig
 from ..core.planner_config import PlannerConfig, TransitionParams, load_planner
 from ..core.robot_config import load_robot
-from ..wrt.calibration import calibrate, scaled_goal
+from ..wrt.calibration import calibrate, fit_reliability, scaled_goal
+from ..wrt.goal_reliability import GoalReliability
 from ..wrt.calibration_artifact import CalibrationRecord, calibration_location, read_calibration, write_calibration
 from ..wrt.precompute import hand_layout, object_model
 
@@ -57,7 +58,7 @@ class CalibrationRun:
 
 
 def run_calibration(cfg: ObjectConfig, backend: str = "pybullet", level: str = "high", trials: int = 20,
-                    goal_trials: int = 60, seed: int = 0, force: bool = False,
+                    goal_trials: int = 120, seed: int = 0, force: bool = False,
                     on_step: Callable[[str], None] | None = None) -> CalibrationRun:
     """Calibrate ``cfg`` in ``backend`` unless an artifact made with the same settings exists."""
     params = load_planner()
@@ -89,16 +90,25 @@ class TransitionChoice:
 
     params: PlannerConfig
     goal_scale: tuple[float, float, float]
-    source: str  # "default" or "calibrated: <artifact>"
+    source: str  # "default" or "calibrated: <artifact>; goal: <goal_condition>"
     transitions: dict = field(default_factory=dict)  # WRT -> its own fitted TransitionParams
+    # the goal grasp's measured chance of success per relative pose (planner.yaml goal.condition)
+    goal_reliability: GoalReliability | None = None
 
     def goal_of(self, cfg: ObjectConfig):
         return scaled_goal(cfg.goal, self.goal_scale)
 
+    @property
+    def goal_condition(self) -> str:
+        """What P(G) counts: 'reliability', 'scaled' or 'tolerance' (planner.yaml goal.condition)."""
+        if self.goal_reliability is not None:
+            return "reliability"
+        return "scaled" if self.goal_scale != (1.0, 1.0, 1.0) else "tolerance"
+
 
 def resolve_transition(cfg: ObjectConfig, backend: str, mode: str = "auto",
                        params: PlannerConfig | None = None) -> TransitionChoice:
-    """The planner's transition parameters and goal tolerances for ``cfg`` in ``backend``:
+    """The planner's transition parameters and goal condition for ``cfg`` in ``backend``:
     'calibrated' needs the artifact, 'default' ignores it, 'auto' uses it when it exists."""
     if mode not in TRANSITION_CHOICES:
         raise ConfigError(f"--transition '{mode}' is unknown; use one of: {', '.join(TRANSITION_CHOICES)}.")
@@ -113,12 +123,13 @@ def resolve_transition(cfg: ObjectConfig, backend: str, mode: str = "auto",
                               f"run 'rrg calibrate --object {cfg.name} --backend {backend}' first.")
         return TransitionChoice(params, (1.0, 1.0, 1.0), "default")
     # the world's fit replaces the transition's physics; reorientation keeps its own (§3.10.3)
-    fitted: TransitionParams = rec.params.model_copy(update={
-        "support": params.transition.support,
-        "reorient_fail_base": params.transition.reorient_fail_base,
-        "reorient_fail_per_std": params.transition.reorient_fail_per_std})
     keep = {"support": params.transition.support, "reorient_fail_base": params.transition.reorient_fail_base,
             "reorient_fail_per_std": params.transition.reorient_fail_per_std}
+    fitted: TransitionParams = rec.params.model_copy(update=keep)
     own = {w: p.model_copy(update=keep) for w, p in rec.per_wrt.items()}
-    return TransitionChoice(params.model_copy(update={"transition": fitted}), rec.goal_scale,
-                            f"calibrated: {rec.path}", own)
+    condition = params.goal.condition
+    scale = rec.goal_scale if condition == "scaled" else (1.0, 1.0, 1.0)
+    reliability = (fit_reliability(cfg, rec.settings.get("level", "high"), rec.goal)
+                   if condition == "reliability" and rec.goal else None)
+    choice = TransitionChoice(params.model_copy(update={"transition": fitted}), scale, "", own, reliability)
+    return replace(choice, source=f"calibrated: {rec.path}; goal: {choice.goal_condition}")

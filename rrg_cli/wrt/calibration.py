@@ -36,6 +36,7 @@ from ..geometry.hand import HandModel
 from ..geometry.sensors import reported_contacts
 from ..geometry.sweep import ObjectScene, simulate, waypoint_matrices
 from .goal import contacts_met
+from .goal_reliability import GoalReliability, fit_goal_reliability
 from .transition import STAY_ZONE, observed_pushes
 
 # a move without any sensed push larger than this (m, normalised) is an unsensed shove: the
@@ -97,6 +98,7 @@ class Calibration:
     goal_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
     goal_agreement_nominal: float = float("nan")
     goal_agreement: float = float("nan")
+    goal_reliability: dict = field(default_factory=dict)  # GoalReliability.summary() of the goal map
     per_wrt: dict = field(default_factory=dict)  # WRT -> (its own TransitionParams, log-likelihood)
     unsensed_moves: int = 0
     seconds: float = 0.0
@@ -239,16 +241,24 @@ def collect_moves(cfg: ObjectConfig, backend, level: str, trials: int, seed: int
     return moves
 
 
+# the share of the goal map's poses drawn inside the tolerances, where the planner declares
+# success and the reliability fit needs its samples; the rest cover one grid cell beyond
+GOAL_INSIDE = 2.0 / 3.0
+
+
 def goal_poses(cfg: ObjectConfig, level: str, count: int, seed: int) -> np.ndarray:
-    """Relative poses covering the goal region and one ``level`` grid cell beyond (uniform;
-    θ over the preset's grid when the goal ignores θ). -> (count, 3)."""
+    """Relative poses for the goal map: ``GOAL_INSIDE`` of them uniform inside the tolerances,
+    the rest uniform over the tolerances and one ``level`` grid cell beyond (θ over the
+    preset's grid when the goal ignores θ), in a seeded shuffled order. -> (count, 3)."""
     rng = np.random.default_rng(seed)
     g = cfg.goal
     spacing = np.asarray(cfg.preset(level).grid.spacing, float)
     half = (np.asarray(cfg.preset(level).grid.shape) - 1) / 2.0 * spacing
-    reach = np.array([g.x_tol + spacing[0], g.y_tol + spacing[1],
-                      (g.theta_tol + spacing[2]) if g.theta_tol is not None else half[2]])
-    return rng.uniform(-reach, reach, (count, 3))
+    tol = np.array([g.x_tol, g.y_tol, g.theta_tol if g.theta_tol is not None else half[2]])
+    reach = tol + np.array([spacing[0], spacing[1], spacing[2] if g.theta_tol is not None else 0.0])
+    inside = int(round(GOAL_INSIDE * count))
+    poses = np.concatenate([rng.uniform(-tol, tol, (inside, 3)), rng.uniform(-reach, reach, (count - inside, 3))])
+    return poses[rng.permutation(count)]
 
 
 def simulated_contacts_ok(scene: ObjectScene, hand: HandModel, cfg: ObjectConfig, rel: np.ndarray) -> np.ndarray:
@@ -320,6 +330,15 @@ def fit_goal_scale(goal: GoalConfig, samples: list[GoalSample]) -> tuple[tuple[f
     return best, agreement
 
 
+def fit_reliability(cfg: ObjectConfig, level: str, samples: list[GoalSample]) -> GoalReliability:
+    """The goal grasp's chance of real success over relative poses, fitted to ``samples``."""
+    grid = cfg.preset(level).grid
+    theta_range = (grid.shape[2] - 1) / 2.0 * grid.spacing[2]
+    rel = np.array([s.rel for s in samples], float).reshape(-1, 3)
+    return fit_goal_reliability(cfg.goal, theta_range, rel, np.array([s.contacts_ok for s in samples], bool),
+                                np.array([s.world for s in samples], bool))
+
+
 def calibrate(cfg: ObjectConfig, backend, scene: ObjectScene, hand: HandModel, start: TransitionParams,
               com: np.ndarray, level: str, trials: int, goal_trials: int, seed: int,
               on_step: Callable[[str], None] | None = None) -> Calibration:
@@ -349,8 +368,9 @@ def calibrate(cfg: ObjectConfig, backend, scene: ObjectScene, hand: HandModel, s
     world = np.array([s.world for s in goal], bool)
     nominal = float(np.mean(goal_predictions(cfg.goal, goal) == world)) if goal else float("nan")
     scale, agreement = fit_goal_scale(cfg.goal, goal) if goal else ((1.0, 1.0, 1.0), float("nan"))
+    reliability = fit_reliability(cfg, level, goal).summary()
     return Calibration(moves=moves, goal=goal, params=params, loglik_default=default_ll,
-                       loglik_fitted=fitted_ll, candidates=candidates, goal_scale=scale,
+                       loglik_fitted=fitted_ll, candidates=candidates, goal_scale=scale, goal_reliability=reliability,
                        goal_agreement_nominal=nominal, goal_agreement=agreement, per_wrt=per_wrt,
                        unsensed_moves=unsensed,
                        seconds=time.perf_counter() - t0)

@@ -53,6 +53,7 @@ def result_summary(cal: Calibration) -> dict:
         "goal_scale": list(cal.goal_scale),
         "goal_agreement_nominal": cal.goal_agreement_nominal,
         "goal_agreement": cal.goal_agreement,
+        "goal_reliability": cal.goal_reliability,
         "unsensed_moves": cal.unsensed_moves,
         "per_wrt": {w: {"params": p.model_dump(mode="json"), "loglik": ll} for w, (p, ll) in cal.per_wrt.items()},
         "moves": len(cal.moves),

@@ -7,12 +7,14 @@ depend only on e⁻¹·w, so one weight grid over the stored Ω grid answers for
 belief so that it is relative to e (§3.11.2) and sum it against the weights.
 
 A cell's weight is the fraction of its volume inside the tolerances (§3.4.2 footnote 1: the
-probability is constant over a cell) when its simulated outcome has the contacts, else 0.
+probability is constant over a cell) when its simulated outcome has the contacts, else 0; with
+a calibration, the fraction times the measured chance that the grasp there really succeeds.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -57,10 +59,11 @@ def contacts_satisfied(goal: GoalConfig, hand: HandModel, table: OmegaTable) -> 
     return contacts_met(goal, hand, table.sensor, pos, nrm)
 
 
-def goal_mask(goal: GoalConfig, hand: HandModel, table: OmegaTable) -> np.ndarray:
-    """G's weight per cell of the goal WRT's stored grid. -> (nx, ny, nθ) float in [0, 1]."""
-    w = goal_volume_fraction(goal, table.cells, table.grid.spacing) * contacts_satisfied(goal, hand, table)
-    return w.reshape(table.grid.shape)
+def goal_mask(goal: GoalConfig, table: OmegaTable, weight: np.ndarray) -> np.ndarray:
+    """G's weight per cell of the goal WRT's stored grid: the share of the cell inside the
+    tolerances times ``weight`` (:func:`goal_weight_grid`). -> (nx, ny, nθ) float in [0, 1]."""
+    inside = goal_volume_fraction(goal, table.cells, table.grid.spacing).reshape(table.grid.shape)
+    return inside * np.asarray(weight, float).reshape(table.grid.shape)
 
 
 @dataclass(frozen=True)
@@ -77,14 +80,18 @@ class GoalCells:
         return cls(index, np.ascontiguousarray(mask[index]))
 
 
-def goal_contacts_grid(goal: GoalConfig, hand: HandModel, table: OmegaTable,
-                       failed: np.ndarray | None = None) -> np.ndarray:
-    """The table's cells whose simulated goal grasp has the required contacts (and, given
-    ``failed`` (m,) bool, does not first touch with an unsensed part). -> table-shaped bool."""
+def goal_weight_grid(goal: GoalConfig, hand: HandModel, table: OmegaTable, failed: np.ndarray | None = None,
+                     reliability: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+    """How much each of the table's relative poses counts as the goal grasp's success, the
+    tolerances aside: 1 where its simulated grasp has the required contacts, else 0 — or, given
+    the calibration's ``reliability`` (:class:`~rrg_cli.wrt.goal_reliability.GoalReliability`),
+    the measured chance of success there; 0 where ``failed`` (m,) bool (a first touch by an
+    unsensed part, R_τ). -> table-shaped float in [0, 1]."""
     ok = contacts_satisfied(goal, hand, table)
+    weight = ok.astype(float) if reliability is None else np.asarray(reliability(table.cells, ok), float)
     if failed is not None:
-        ok = ok & ~failed
-    return ok.reshape(table.grid.shape)
+        weight = np.where(failed, 0.0, weight)
+    return weight.reshape(table.grid.shape)
 
 
 # cells below this fraction of the peak mass cannot change P(G) at the precision δ asks for
@@ -93,10 +100,10 @@ _GOAL_FLOOR = 1e-12
 
 def goal_probability(belief: BeliefGrid, e, goal: GoalConfig, table: OmegaTable, ok: np.ndarray) -> float:
     """P_b(G(τ_g(e), w)) on the belief's own cells (§3.4.2): each cell counts by the share of its
-    volume inside the tolerances around e, if the goal grasp's simulated outcome at that
-    relative pose (the nearest stored cell of ``table``, ``ok``: :func:`goal_contacts_grid`) has
-    the required contacts. No resampling onto the stored grid: on a fine belief grid the
-    tolerances are certified at the belief's resolution, not the table's.
+    volume inside the tolerances around e times the weight ``ok`` (:func:`goal_weight_grid`) of
+    the nearest stored cell of ``table`` at that relative pose. No resampling onto the stored
+    grid: on a fine belief grid the tolerances are certified at the belief's resolution, not
+    the table's.
     """
     from . import kernels  # numba: imported when first needed
 
@@ -106,7 +113,7 @@ def goal_probability(belief: BeliefGrid, e, goal: GoalConfig, table: OmegaTable,
     from .belief import spans_circle
 
     return float(kernels.goal_mass(belief.probs, x, y, th, np.asarray(e, float).reshape(3), belief.spacing, tol,
-                                   np.ascontiguousarray(ok), np.asarray(table.e0, float),
+                                   np.ascontiguousarray(ok, dtype=np.float64), np.asarray(table.e0, float),
                                    np.asarray(table.grid.spacing, float),
                                    spans_circle(int(tshape[2]), float(table.grid.spacing[2])),
                                    _GOAL_FLOOR * float(belief.probs.max())))

@@ -567,9 +567,10 @@ def goal_mass(probs, x, y, th, e, spacing, tol, ok, e0, tspacing, tperiodic, flo
 
     probs (nx, ny, nθ) with cell coordinates x, y, th and sides ``spacing`` (3,); e (3,) the
     estimate; tol (3,) the tolerances (θ ≤ 0: none); f the share of the cell (taken
-    axis-aligned in e's frame) inside the tolerances; ok (mx, my, mθ) bool: the stored
-    table's cells around e0 whose simulated goal grasp has the required contacts (looked up
-    at the nearest cell of e0·(e⁻¹·w)); tspacing its spacing. Cells at most ``floor`` skipped.
+    axis-aligned in e's frame) inside the tolerances; ok (mx, my, mθ) float: the weight of the
+    stored table's cells around e0 (1 where the simulated goal grasp has the required contacts,
+    or the measured chance of success; looked up at the nearest cell of e0·(e⁻¹·w)); tspacing
+    its spacing. Cells at most ``floor`` skipped.
     """
     nx, ny, nt = probs.shape
     mx, my, mt = ok.shape
@@ -598,6 +599,6 @@ def goal_mass(probs, x, y, th, e, spacing, tol, ok, e0, tspacing, tperiodic, flo
                     continue
                 ii = int(np.rint((c0 * rx - s0 * ry) / tspacing[0] + (mx - 1) / 2.0))
                 jj = int(np.rint((s0 * rx + c0 * ry) / tspacing[1] + (my - 1) / 2.0))
-                if 0 <= ii < mx and 0 <= jj < my and ok[ii, jj, kk]:
-                    total += p * f
+                if 0 <= ii < mx and 0 <= jj < my:
+                    total += p * f * ok[ii, jj, kk]
     return total

@@ -67,9 +67,11 @@ def with_search(params: PlannerConfig, **update) -> PlannerConfig:
 
 def planning_model(cfg: ObjectConfig, level: str = "high", params: PlannerConfig | None = None,
                    robot: Robot | None = None, goal: GoalConfig | None = None,
-                   coarse: PlanningModel | None = None, transitions: dict | None = None) -> PlanningModel:
+                   coarse: PlanningModel | None = None, transitions: dict | None = None,
+                   goal_reliability=None) -> PlanningModel:
     """Load (computing what is stale) everything the planner reads for ``cfg``; ``goal``: the
     goal condition to plan with (default the object's; a calibration may scale it);
+    ``goal_reliability``: the calibration's chance of real success per relative pose (or None);
     ``coarse``: for a fine-grid model, the coarse model whose tables the goal condition reads;
     ``transitions``: per WRT, its own fitted transition (a calibration's).
 
@@ -89,6 +91,7 @@ def planning_model(cfg: ObjectConfig, level: str = "high", params: PlannerConfig
         goal=goal,
         goal_tables=None if coarse is None else coarse.goal_tables,
         transitions=dict(transitions or {}),
+        goal_reliability=goal_reliability,
     )
     ForwardSearch(planning, horizon=1).decide(BeliefGrid.from_preset(cfg, level))
     return planning

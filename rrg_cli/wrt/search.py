@@ -30,7 +30,7 @@ from ..geometry.sdf import SDF
 from .artifact import OmegaArtifact
 from .belief import BeliefGrid, EmptyBeliefError
 from .clusters import canonical_contacts
-from .goal import goal_contacts_grid, goal_mask, goal_probability
+from .goal import goal_mask, goal_probability, goal_weight_grid
 from .likelihood import contact_loglik
 from .transition import reorient, transition_mass
 
@@ -67,8 +67,12 @@ class PlanningModel:
     # per WRT, the transition fitted to that WRT's own moves (``rrg calibrate``); the others use
     # params.transition
     transitions: dict = field(default_factory=dict)
+    # the goal grasp's measured chance of success at a relative pose and with the simulated
+    # contacts met or not, (m, 3), (m,) -> (m,) (:class:`~rrg_cli.wrt.goal_reliability.GoalReliability`);
+    # None: every pose inside the tolerances with the contacts succeeds (§3.4.2)
+    goal_reliability: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
     goal_masks: dict[str, np.ndarray] = field(default_factory=dict)
-    _goal_ok: dict = field(default_factory=dict)  # per goal WRT: its table's cells with the contacts
+    _goal_ok: dict = field(default_factory=dict)  # per goal WRT: (table-shaped) weight of its cells
     _loglik_cache: dict = field(default_factory=dict)
     _stored_keys: set = field(default_factory=set)  # cache keys holding a stored, complete grid
     _pushes: dict = field(default_factory=dict)
@@ -86,8 +90,8 @@ class PlanningModel:
                 table = self.goal_tables[w.name]
                 # a goal grasp that shoves the object with an unsensed part fails (R_τ)
                 failed = risk_cells(self.hand, table) if self.params.search.catastrophic else None
-                self._goal_ok[w.name] = goal_contacts_grid(self.goal, self.hand, table, failed)
-                self.goal_masks[w.name] = goal_mask(self.goal, self.hand, table) * self._goal_ok[w.name]
+                self._goal_ok[w.name] = goal_weight_grid(self.goal, self.hand, table, failed, self.goal_reliability)
+                self.goal_masks[w.name] = goal_mask(self.goal, table, self._goal_ok[w.name])
 
     @property
     def com(self) -> np.ndarray:

@@ -1,0 +1,90 @@
+"""How often the goal grasp really succeeds at a relative pose: P(success | e⁻¹·w), fitted to
+the world's judge of the calibration's goal grasps (``rrg calibrate``).
+
+The thesis's goal condition G (§3.4.2) is a set: inside the tolerances with the required
+contacts, success. A physical world is not so kind: a grasp inside the tolerances can still
+slip, tip or pinch a handle wrongly, and a planner that counts such poses as certain declares
+successes that fail. Weighting each relative pose by the measured chance of success makes
+P_b(G) the probability that the grasp succeeds, which is what "declared success" must mean.
+
+The model is a logistic regression on the relative pose in units of the tolerances, with
+linear, square and cross terms (a shifted, tilted ellipsoid of success) and whether the App. C
+simulation there has the required contacts; an L2 penalty keeps it smooth where the samples
+are few, and where every sample failed it stays low rather than diverging.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ..core.object_config import GoalConfig
+
+# the penalty on every coefficient but the intercept: the prior that success varies over the
+# goal region smoothly (a unit change of log-odds per tolerance needs ~ one sample's evidence)
+PENALTY = 1.0
+# the intercept's own penalty: without it a goal map whose samples all failed (or all
+# succeeded) sends it to ∓∞; with it such a map says ≈ 2 % (98 %) at its centre
+INTERCEPT_PENALTY = 0.05
+
+
+def _units(rel: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """(n, 3) relative poses (θ wrapped) divided by the tolerances ``scale`` (3,)."""
+    rel = np.asarray(rel, float).reshape(-1, 3).copy()
+    rel[:, 2] = (rel[:, 2] + np.pi) % (2 * np.pi) - np.pi
+    return rel / scale
+
+
+def _features(z: np.ndarray, contacts: np.ndarray) -> np.ndarray:
+    """(n, 3) poses in tolerance units and (n,) contact flags -> (n, 11) design matrix."""
+    x, y, t = z[:, 0], z[:, 1], z[:, 2]
+    return np.column_stack([np.ones(len(z)), x, y, t, x * x, y * y, t * t, x * y, x * t, y * t,
+                            contacts.astype(float)])
+
+
+@dataclass(frozen=True)
+class GoalReliability:
+    """P(the goal grasp succeeds | relative pose, simulated contacts) (§3.4.2 weighted by the world)."""
+
+    coef: np.ndarray  # (11,) logistic coefficients of :func:`_features`
+    scale: np.ndarray  # (3,) the tolerances the poses are divided by (θ: the preset's range when none)
+    samples: int
+    successes: int
+
+    def __call__(self, rel: np.ndarray, contacts: np.ndarray | None = None) -> np.ndarray:
+        """rel (m, 3) relative poses e⁻¹·w; contacts (m,) bool (default all met). -> (m,) in (0, 1)."""
+        z = _units(rel, self.scale)
+        c = np.ones(len(z), bool) if contacts is None else np.asarray(contacts, bool).reshape(-1)
+        return 1.0 / (1.0 + np.exp(-(_features(z, c) @ self.coef)))
+
+    def summary(self) -> dict:
+        return {"samples": self.samples, "successes": self.successes,
+                "at_centre": float(self(np.zeros((1, 3)))[0])}
+
+
+def reliability_scale(goal: GoalConfig, theta_range: float) -> np.ndarray:
+    """The tolerances that make a relative pose unitless: (3,)."""
+    return np.array([goal.x_tol, goal.y_tol, goal.theta_tol if goal.theta_tol is not None else theta_range], float)
+
+
+def fit_goal_reliability(goal: GoalConfig, theta_range: float, rel: np.ndarray, contacts: np.ndarray,
+                         world: np.ndarray) -> GoalReliability:
+    """Penalised maximum likelihood of the world's outcomes ``world`` (n,) bool at relative poses
+    ``rel`` (n, 3) with simulated contacts ``contacts`` (n,) bool."""
+    scale = reliability_scale(goal, theta_range)
+    X = _features(_units(rel, scale), np.asarray(contacts, bool))
+    y = np.asarray(world, float).reshape(-1)
+    pen = np.full(X.shape[1], PENALTY)
+    pen[0] = INTERCEPT_PENALTY
+
+    def loss(b):
+        s = X @ b
+        # log(1 + e^s) − y·s, stable for large |s|
+        nll = np.sum(np.logaddexp(0.0, s) - y * s)
+        grad = X.T @ (1.0 / (1.0 + np.exp(-s)) - y)
+        return nll + 0.5 * np.sum(pen * b * b), grad + pen * b
+
+    coef = minimize(loss, np.zeros(X.shape[1]), jac=True, method="L-BFGS-B").x if len(y) else np.zeros(X.shape[1])
+    return GoalReliability(coef, scale, int(len(y)), int(y.sum()))
