@@ -9,8 +9,8 @@ P_b(G) the probability that the grasp succeeds, which is what "declared success"
 
 The model is a logistic regression on the relative pose in units of the tolerances, with
 linear, square and cross terms (a shifted, tilted ellipsoid of success) and whether the App. C
-simulation there has the required contacts; an L2 penalty keeps it smooth where the samples
-are few, and where every sample failed it stays low rather than diverging.
+simulation there has the required contacts; an L2 penalty, its weight chosen by cross-validation, keeps it smooth
+where the samples are few, and where every sample failed it stays low rather than diverging.
 """
 
 from __future__ import annotations
@@ -22,9 +22,10 @@ from scipy.optimize import minimize
 
 from ..core.object_config import GoalConfig
 
-# the penalty on every coefficient but the intercept: the prior that success varies over the
-# goal region smoothly (a unit change of log-odds per tolerance needs ~ one sample's evidence)
-PENALTY = 1.0
+# candidate weights of the penalty on every coefficient but the intercept (the prior that
+# success varies smoothly over the goal region); 5-fold cross-validation picks one
+PENALTIES = (0.01, 0.03, 0.1, 0.3, 1.0, 3.0)
+FOLDS = 5
 # the intercept's own penalty: without it a goal map whose samples all failed (or all
 # succeeded) sends it to ∓∞; with it such a map says ≈ 2 % (98 %) at its centre
 INTERCEPT_PENALTY = 0.05
@@ -52,6 +53,7 @@ class GoalReliability:
     scale: np.ndarray  # (3,) the tolerances the poses are divided by (θ: the preset's range when none)
     samples: int
     successes: int
+    penalty: float  # the cross-validated L2 weight
 
     def __call__(self, rel: np.ndarray, contacts: np.ndarray | None = None) -> np.ndarray:
         """rel (m, 3) relative poses e⁻¹·w; contacts (m,) bool (default all met). -> (m,) in (0, 1)."""
@@ -60,7 +62,7 @@ class GoalReliability:
         return 1.0 / (1.0 + np.exp(-(_features(z, c) @ self.coef)))
 
     def summary(self) -> dict:
-        return {"samples": self.samples, "successes": self.successes,
+        return {"samples": self.samples, "successes": self.successes, "penalty": self.penalty,
                 "at_centre": float(self(np.zeros((1, 3)))[0])}
 
 
@@ -76,15 +78,41 @@ def fit_goal_reliability(goal: GoalConfig, theta_range: float, rel: np.ndarray, 
     scale = reliability_scale(goal, theta_range)
     X = _features(_units(rel, scale), np.asarray(contacts, bool))
     y = np.asarray(world, float).reshape(-1)
-    pen = np.full(X.shape[1], PENALTY)
+    penalty = _cross_validated(X, y)
+    return GoalReliability(_fit(X, y, penalty), scale, int(len(y)), int(y.sum()), penalty)
+
+
+def _fit(X: np.ndarray, y: np.ndarray, penalty: float) -> np.ndarray:
+    """Penalised maximum-likelihood logistic coefficients. -> (p,)"""
+    if not len(y):
+        return np.zeros(X.shape[1])
+    pen = np.full(X.shape[1], penalty)
     pen[0] = INTERCEPT_PENALTY
 
     def loss(b):
         s = X @ b
-        # log(1 + e^s) − y·s, stable for large |s|
-        nll = np.sum(np.logaddexp(0.0, s) - y * s)
+        nll = np.sum(np.logaddexp(0.0, s) - y * s)  # log(1 + e^s) − y·s, stable for large |s|
         grad = X.T @ (1.0 / (1.0 + np.exp(-s)) - y)
         return nll + 0.5 * np.sum(pen * b * b), grad + pen * b
 
-    coef = minimize(loss, np.zeros(X.shape[1]), jac=True, method="L-BFGS-B").x if len(y) else np.zeros(X.shape[1])
-    return GoalReliability(coef, scale, int(len(y)), int(y.sum()))
+    return minimize(loss, np.zeros(X.shape[1]), jac=True, method="L-BFGS-B").x
+
+
+def _cross_validated(X: np.ndarray, y: np.ndarray) -> float:
+    """The penalty of :data:`PENALTIES` whose fits predict held-out outcomes best (mean log-loss
+    over :data:`FOLDS` folds, dealt in order: the calibration's poses are already shuffled);
+    the largest when there are too few samples or one outcome only."""
+    n = len(y)
+    if n < 2 * FOLDS or y.min() == y.max():
+        return PENALTIES[-1]
+    fold = np.arange(n) % FOLDS
+    best, best_loss = PENALTIES[-1], np.inf
+    for penalty in PENALTIES:
+        loss = 0.0
+        for k in range(FOLDS):
+            test = fold == k
+            s = X[test] @ _fit(X[~test], y[~test], penalty)
+            loss += np.sum(np.logaddexp(0.0, s) - y[test] * s)
+        if loss < best_loss - 1e-9:
+            best, best_loss = penalty, loss
+    return best

@@ -1,0 +1,63 @@
+"""The goal grasp's measured chance of success (rrg_cli/wrt/goal_reliability.py): the fit finds
+a success region it is shown, stays finite when every grasp failed, and P_b(G) weighs each
+cell by it."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from rrg_cli.core.object_config import GoalConfig, GridSpec
+from rrg_cli.wrt.belief import BeliefGrid
+from rrg_cli.wrt.goal import goal_probability
+from rrg_cli.wrt.goal_reliability import fit_goal_reliability
+
+GOAL = GoalConfig(x_tol=0.01, y_tol=0.02, theta_tol=0.2)
+
+
+def _samples(n, seed, succeeds):
+    rng = np.random.default_rng(seed)
+    rel = rng.uniform(-1.5, 1.5, (n, 3)) * [GOAL.x_tol, GOAL.y_tol, GOAL.theta_tol]
+    return rel, np.ones(n, bool), succeeds(rel)
+
+
+def test_the_fit_finds_a_success_region_smaller_than_the_tolerances():
+    # the world's grasp holds only within half the x tolerance; y and θ do not matter
+    rel, contacts, world = _samples(300, 0, lambda r: np.abs(r[:, 0]) < 0.005)
+    rel_fit = fit_goal_reliability(GOAL, 0.3, rel, contacts, world)
+    p = rel_fit(np.array([[0.0, 0.0, 0.0], [0.009, 0.0, 0.0], [0.0, 0.018, 0.18]]))
+    assert p[0] > 0.9, p
+    assert p[1] < 0.3, p  # inside the tolerance box, outside where the world succeeds
+    assert p[2] > 0.7, p  # y and θ near their tolerances do not hurt
+    assert rel_fit.summary()["samples"] == 300 and rel_fit.summary()["successes"] == int(world.sum())
+
+
+def test_a_map_whose_grasps_all_failed_says_so_without_diverging():
+    rel, contacts, world = _samples(40, 1, lambda r: np.zeros(len(r), bool))
+    fit = fit_goal_reliability(GOAL, 0.3, rel, contacts, world)
+    assert np.all(np.isfinite(fit.coef))
+    assert fit(np.zeros((1, 3)))[0] < 0.05
+
+
+def test_missing_contacts_lower_the_chance_where_the_world_needs_them():
+    rng = np.random.default_rng(2)
+    rel = rng.uniform(-1, 1, (200, 3)) * [GOAL.x_tol, GOAL.y_tol, GOAL.theta_tol]
+    contacts = rng.random(200) < 0.5
+    fit = fit_goal_reliability(GOAL, 0.3, rel, contacts, contacts.copy())  # success iff the contacts
+    with_c, without = fit(np.zeros((2, 3)), np.array([True, False]))
+    assert with_c > 0.8 and without < 0.2
+
+
+def test_p_goal_weighs_each_cell_by_its_measured_chance():
+    grid = GridSpec(shape=(5, 5, 3), spacing=(0.01, 0.01, 0.1))
+    table = SimpleNamespace(e0=np.zeros(3), grid=grid)  # all P_b(G) reads of the goal WRT's table
+    probs = np.zeros(grid.shape)
+    probs[2, 2, 1] = 0.5  # the centre cell, fully inside
+    probs[3, 2, 1] = 0.5  # 1 cm off in x: half inside a ±1 cm tolerance
+    belief = BeliefGrid.normalised([0.0, 0.0, 0.0], grid.spacing, probs)
+    goal = GoalConfig(x_tol=0.01, y_tol=0.01, theta_tol=0.1)
+    certain = np.ones(grid.shape)
+    assert goal_probability(belief, np.zeros(3), goal, table, certain) == pytest.approx(0.75)
+    measured = np.ones(grid.shape)
+    measured[2, 2, 1], measured[3, 2, 1] = 0.9, 0.4
+    assert goal_probability(belief, np.zeros(3), goal, table, measured) == pytest.approx(0.5 * 0.9 + 0.25 * 0.4)
