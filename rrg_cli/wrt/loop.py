@@ -149,6 +149,12 @@ def run_trial(
     last = None  # (wrt name, e) of the last execution
     max_actions = params.search.max_actions
     delta = params.search.delta
+    # a goal grasp whose measured chance of success is below 1 − δ even where the pose is known
+    # exactly can never be declared a success; it is run (undeclared) once P(G) comes as close
+    # to that ceiling as 1 − δ asks of a certain one, rather than gathering information to the
+    # last action for a confidence no information can give
+    ceiling = model.goal_ceiling()
+    grasp_at = 1.0 - delta if ceiling >= 1.0 - delta else (1.0 - delta) * ceiling
 
     def reading(wrt, obs, e) -> Reading:
         return observation_reading(model, wrt, obs, e)
@@ -238,12 +244,12 @@ def run_trial(
         e = belief.mls(params.belief)
         if strategy != "open-loop" and steps:
             # §3.4.2: the goal WRT just run at e_last, judged with the updated belief ...
-            if last[0] == goal.name and now.success(belief, last[1]) > 1.0 - delta:
-                declared = True
+            if last[0] == goal.name and (p := now.success(belief, last[1])) > grasp_at:
+                declared = p > 1.0 - delta
                 break
             # ... or the goal WRT at the new most likely state: run it, then lift
-            if now.success(belief, e) > 1.0 - delta:
-                declared = True
+            if (p := now.success(belief, e)) > grasp_at:
+                declared = p > 1.0 - delta
                 act(goal, e, {"values": {}}, 0.0)
                 break
         if strategy == "open-loop" and steps:

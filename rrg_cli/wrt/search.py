@@ -155,6 +155,13 @@ class PlanningModel:
         table = self.omegas[wrt].table
         return belief.shifted_probability(e, table.e0, table.grid, np.nonzero(cells.reshape(table.grid.shape)))
 
+    def goal_ceiling(self) -> float:
+        """The highest P(G) any belief can reach: the largest weight of a cell inside the goal
+        tolerances (1 but for a calibrated goal grasp that fails somewhat even where it is aimed
+        exactly)."""
+        return max((float(np.max(self._goal_ok[n], where=self.goal_masks[n] > 0, initial=0.0))
+                    for n in self._goal_ok), default=0.0)
+
     def goal_probability(self, belief: BeliefGrid, e: np.ndarray, wrt: str | None = None) -> float:
         """P_b(G) of goal WRT ``wrt`` (default: the object's) run at e, feasible or not."""
         name = wrt or self.object.goal_wrt.name

@@ -48,6 +48,19 @@ def test_rrg_goal_declares_success_once_the_belief_is_inside_the_goal(box_cfg):
     assert result.actions < 10
 
 
+def test_a_goal_grasp_that_cannot_reach_one_minus_delta_is_run_undeclared_near_its_ceiling(box_cfg):
+    # the same trial as above with a calibration saying the grasp holds 60 % of the time even
+    # where it is aimed exactly: success cannot be declared, and the loop grasps once P(G) is
+    # within 1 − δ of that ceiling instead of gathering information up to the tenth action
+    cfg = box_cfg.model_copy(update={"goal": box_cfg.goal.model_copy(update={"y_tol": 0.05})})
+    model = planning_model(cfg, "high", goal_reliability=lambda rel, ok: np.where(ok, 0.6, 0.0))
+    assert model.goal_ceiling() == pytest.approx(0.6)
+    result = run_trial(cfg, model, "rrg-goal", make_backend("geometric", cfg, seed=3), np.array([0.01, 0.0, 0.05]), seed=3)
+    assert not result.declared_success
+    assert result.steps[-1].wrt == "goal" and result.actions < 9
+    assert result.steps[-1].p_goal > 0.9 * 0.6 * 0.9  # grasped close to the ceiling, not before
+
+
 def test_open_loop_runs_exactly_one_goal_action(box_cfg):
     model = planning_model(box_cfg, "high")
     result = run_trial(box_cfg, model, "open-loop", make_backend("geometric", box_cfg, seed=2),
