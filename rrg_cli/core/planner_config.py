@@ -16,6 +16,9 @@ class BeliefParams(Strict):
     # how the peak of the smoothed sum is found: mean-shift (the exact fixed point of a sum of
     # Gaussians, ~100x cheaper) or Nelder–Mead as the thesis's fmin (§3.4.1); same peak
     mls_method: Literal["mean-shift", "fmin"] = "mean-shift"
+    # §3.8.3, §5.2.1: the swept path's P_free by the deepest penetration (the thesis's) or by
+    # trajectories shifted by the proprioception error (sees a thin handle the path crosses)
+    swept_path: Literal["deepest", "sampled"] = "deepest"
 
 
 class TransitionParams(Strict):

@@ -114,7 +114,8 @@ def bench_plan(object_name: str = "powerdrill", level: str = "high", true_offset
     for _ in range(4):  # the first run also loads the swept-path kernel: best of the other three
         t0 = time.perf_counter()
         update(belief, lambda prior: observation_loglik(model.sdf, model.hand, cells, obs, swept=True,
-                                                        prior=prior.ravel()).reshape(prior.shape),
+                                                        prior=prior.ravel(), swept_path=model.params.belief.swept_path,
+                                                        grid=(belief.shape, belief.spacing)).reshape(prior.shape),
                cpos, cnrm, model.com, model.params.transition)
         times.append(time.perf_counter() - t0)
     out["belief_update_seconds"] = min(times[1:])

@@ -249,9 +249,43 @@ FOCUS_NATS = 40.0
 FOCUS_MARGIN = 25.0
 
 
+# --- the sampled-trajectory swept path (§3.8.3 eq. before 3-5, §5.2.1) -----------------
+
+# a swept point deeper than this in the object at w is a collision of the path with it: a
+# finger that stops on a surface ends a hair inside it (the stop's own contact, not a crossing)
+SWEPT_COLLISION = 0.001
+# P_free below this is "the path crosses the object here": as −13.8 nats, like a deepest-point
+# penetration of 5.3 σ_p, a ruled-out cell rather than an impossible one (the world's path and
+# the planned one differ by more than the shifts modelled)
+P_FREE_FLOOR = 1e-6
+
+
+def sampled_swept_loglik(depth: np.ndarray, shape, spacing, sigma_p: float) -> np.ndarray:
+    """Σ over sub-actions of log P_free(w) by the thesis's sampled trajectories (§3.8.3): the
+    planned path shifted by s ~ N(0, σ_p²) in x and y misses the object at w with probability
+    Σ_s N(s)·free(w − s), a Gaussian blur of the cells whose nominal path is free. Unlike the
+    deepest point it sees a thin handle the path crosses: no small shift frees such a path.
+
+    depth: (m, k) each stage's deepest penetration at every cell of a grid of ``shape``
+    (nx, ny, nθ; C order) and cell sides ``spacing`` (3,). -> (m,)."""
+    from scipy.ndimage import gaussian_filter
+
+    m, k = depth.shape
+    free = (depth <= SWEPT_COLLISION).astype(float).reshape(*tuple(shape), k)
+    sig = (sigma_p / spacing[0], sigma_p / spacing[1], 0.0, 0.0)
+    p_free = gaussian_filter(free, sig, mode="nearest", truncate=3.0)
+    return np.log(np.maximum(p_free, P_FREE_FLOOR)).reshape(m, k).sum(axis=1)
+
+
+def _blur_reach(shape, spacing, sigma_p: float) -> tuple[int, int]:
+    """How many cells in x and y :func:`sampled_swept_loglik`'s blur reaches (3 σ_p)."""
+    return tuple(int(np.ceil(3.0 * sigma_p / spacing[i])) for i in (0, 1))
+
+
 def observation_loglik(sdf: SDF, hand: HandModel, cells: np.ndarray, obs: Observation,
                        swept: bool, stop_points: np.ndarray | None = None,
-                       prior: np.ndarray | None = None) -> np.ndarray:
+                       prior: np.ndarray | None = None, swept_path: str = "deepest",
+                       grid: tuple | None = None) -> np.ndarray:
     """log P(o | w) up to a constant at each cell: contacts plus, if ``swept``, the swept path.
 
     cells: (m, 3) object poses in the world frame of ``obs``. The arm's move and each
@@ -260,6 +294,10 @@ def observation_loglik(sdf: SDF, hand: HandModel, cells: np.ndarray, obs: Observ
     §3.8.3 last paragraph); tracking the real belief passes True. ``stop_points`` (k, 3), the
     hand's points at the stop pose, add :func:`stop_loglik` when the arm stopped early with
     no sensed contact of its own (an unsensed part of the hand hit the object). -> (m,).
+
+    ``swept_path``: 'deepest', the thesis's N(d; 0, σ_p²) of the deepest penetration, or
+    'sampled', :func:`sampled_swept_loglik` (then ``grid`` = (shape, spacing) of the cells,
+    which must be a whole belief grid in C order).
 
     ``prior`` (m,), the probabilities this likelihood is about to weigh, focuses the swept
     path (the costly term) on the cells where prior·P(contacts) is within FOCUS_NATS of its
@@ -282,26 +320,42 @@ def observation_loglik(sdf: SDF, hand: HandModel, cells: np.ndarray, obs: Observ
         if len(stage) != len(points):
             raise ValueError(f"observation has {len(points)} swept points but {len(stage)} swept_stage labels")
         sigma_p = float(hand.config.proprioception_sigma)
+        if swept_path == "sampled":
+            if grid is None or int(np.prod(grid[0])) != len(cells):
+                raise ValueError("the sampled swept path needs the cells' whole grid (shape, spacing)")
+            shape, spacing = tuple(int(n) for n in grid[0]), np.asarray(grid[1], float)
+            reach = _blur_reach(shape, spacing, sigma_p)
 
-        def swept_term(sel) -> np.ndarray:  # sel: cell indices or a slice
-            depth = stage_penetration_depth(sdf, cells[sel], points, stage)[1]  # (m, stages), one pass
-            return (-0.5 * (depth / sigma_p) ** 2).sum(axis=1)
+        def swept_term(sel: np.ndarray) -> np.ndarray:  # sel: (m,) bool, the cells wanted
+            if swept_path != "sampled":
+                return (-0.5 * (stage_penetration_depth(sdf, cells[sel], points, stage)[1] / sigma_p) ** 2).sum(axis=1)
+            from scipy.ndimage import maximum_filter
 
+            # the blur at a wanted cell reads its neighbours' paths, out to 3 σ_p
+            need = maximum_filter(sel.reshape(shape), size=(2 * reach[0] + 1, 2 * reach[1] + 1, 1),
+                                  mode="constant").reshape(-1)
+            labels, d = stage_penetration_depth(sdf, cells[need], points, stage)
+            depth = np.zeros((len(cells), len(labels)))
+            depth[need] = d
+            return sampled_swept_loglik(depth, shape, spacing, sigma_p)[sel]
+
+        every = np.ones(len(cells), bool)
         if prior is None:
-            ll += swept_term(slice(None))
+            ll += swept_term(every)
             return ll
         with np.errstate(divide="ignore"):
             logp = np.log(np.asarray(prior, float).reshape(-1))
         score = logp + ll
         best = float(score.max())
         if not np.isfinite(best):  # nothing the prior allows: no focus to be had
-            ll += swept_term(slice(None))
+            ll += swept_term(every)
             return ll
-        focus, rest = np.flatnonzero(score >= best - FOCUS_NATS), np.flatnonzero(score < best - FOCUS_NATS)
+        focus = score >= best - FOCUS_NATS
         ll[focus] += swept_term(focus)
         # every other cell scores below best − FOCUS_NATS whatever its swept term, so it is
         # negligible unless the swept path brought the focus cells down near that level
-        if len(rest) and float((logp[focus] + ll[focus]).max()) < best - FOCUS_NATS + FOCUS_MARGIN:
+        rest = ~focus
+        if rest.any() and float((logp[focus] + ll[focus]).max()) < best - FOCUS_NATS + FOCUS_MARGIN:
             ll[rest] += swept_term(rest)
         else:
             ll[rest] = -np.inf

@@ -96,7 +96,8 @@ def observation_reading(model: PlanningModel, wrt, obs: Observation, e) -> Readi
 
         def loglik(prior: np.ndarray) -> np.ndarray:
             return (observation_loglik(model.sdf, model.hand, cells, obs, swept=True, stop_points=stop_points,
-                                       prior=prior.ravel()) + missed).reshape(prior.shape)
+                                       prior=prior.ravel(), swept_path=params.belief.swept_path,
+                                       grid=(b.shape, b.spacing)) + missed).reshape(prior.shape)
 
         res = update(b, loglik, cpos, cnrm, model.com, model.transition_for(wrt.name), cstage)
         return res.belief, res.zero_likelihood

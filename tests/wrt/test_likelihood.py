@@ -331,3 +331,46 @@ def test_a_predicted_contact_that_did_not_happen_weighs_the_cell_down():
     seen = Observation(stop_pose=np.eye(4), reached_end=True, contacts=(Contact("f1_tip", np.zeros(3), np.ones(3), 1),))
     ll = missed_contact_loglik(table, cells, e, seen)
     assert ll[12] == -MISSED_CONTACT_NATS and ll[13] == 0.0
+
+
+@pytest.fixture(scope="module")
+def handle_sdf():
+    # a 1 cm thin handle, 10 cm wide (y) and tall, standing at the object's origin
+    m = trimesh.creation.box(extents=(0.01, 0.10, 0.10))
+    m.apply_translation([0, 0, 0.05])
+    return build_sdf(m, spacing=0.002, margin=0.03)
+
+
+def _crossing(n_xy=41, step=0.005):
+    """A finger path crossing the handle along x at 5 cm height, sampled every 5 mm, and a
+    one-slice grid of object poses about the origin."""
+    path = np.column_stack([np.arange(-0.05, 0.0501, 0.005), np.zeros(21), np.full(21, 0.05)])
+    obs = Observation(stop_pose=np.eye(4), swept=path, swept_stage=np.zeros(len(path), int), reached_end=True)
+    return grid(n_xy, 1, step), obs, ((n_xy, n_xy, 1), (step, step, 0.1))
+
+
+def test_the_sampled_swept_path_rules_out_a_handle_the_finger_crosses(handle_sdf, hand):
+    cells, obs, g = _crossing()
+    centre = np.flatnonzero(np.all(cells == 0, axis=1))[0]
+    aside = np.flatnonzero(np.all(np.isclose(cells, [0.0, 0.09, 0.0]), axis=1))[0]  # the handle 9 cm off in y
+    deepest = observation_loglik(handle_sdf, hand, cells, obs, swept=True)
+    sampled = observation_loglik(handle_sdf, hand, cells, obs, swept=True, swept_path="sampled", grid=g)
+    # the deepest point of a path through a 1 cm handle is at most 5 mm in: about one σ_p
+    assert deepest[centre] > -1.0
+    assert sampled[centre] < -10.0  # no shift of about σ_p frees a path that crosses it
+    assert deepest[aside] == 0.0 and sampled[aside] == 0.0
+
+
+def test_the_focused_sampled_swept_path_gives_the_same_posterior(handle_sdf, hand):
+    cells, obs, g = _crossing(31)  # ±7.5 cm
+    prior = np.exp(-0.5 * ((cells[:, :2] / 0.01) ** 2).sum(axis=1))
+    prior /= prior.sum()
+    full = observation_loglik(handle_sdf, hand, cells, obs, swept=True, swept_path="sampled", grid=g)
+    focused = observation_loglik(handle_sdf, hand, cells, obs, swept=True, prior=prior, swept_path="sampled", grid=g)
+    np.testing.assert_allclose(_posterior(prior, focused), _posterior(prior, full), atol=1e-12)
+
+
+def test_the_sampled_swept_path_needs_the_whole_grid(handle_sdf, hand):
+    cells, obs, g = _crossing()
+    with pytest.raises(ValueError, match="whole grid"):
+        observation_loglik(handle_sdf, hand, cells[:10], obs, swept=True, swept_path="sampled", grid=g)
