@@ -15,6 +15,7 @@ from pydantic import Field, field_validator, model_validator
 
 from .configio import SafeName, Strict, load_model, project_root
 from .errors import ConfigError
+from .mesh_spec import MeshSpec
 
 WRTKind = Literal["goal", "info", "reorient", "sweep"]
 
@@ -31,39 +32,25 @@ def grid_bytes(cells: int, n_wrts: int) -> int:
     return cells * (OMEGA_BYTES_PER_CELL * n_wrts + SEARCH_BYTES_PER_CELL)
 
 
-class MeshSpec(Strict):
-    """A mesh file (OBJ/STL/PLY/GLB/OFF, relative to the object folder) or a parametric recipe."""
-
-    file: Optional[str] = None
-    recipe: Optional[dict] = None
-    scale: float = Field(1.0, gt=0, description="multiply file coordinates by this to get metres")
-    up_axis: Literal["+z", "+y", "-y", "+x", "-x", "-z"] = "+z"
-    origin: Literal["bottom_center", "as_is"] = "bottom_center"
-
-    @model_validator(mode="after")
-    def _one_source(self):
-        if (self.file is None) == (self.recipe is None):
-            raise ValueError("give exactly one of 'file' or 'recipe'")
-        if self.recipe is not None and "kind" not in self.recipe:
-            raise ValueError("a recipe needs a 'kind'")
-        return self
-
-
 class Waypoint(Strict):
     """Palm pose in the object frame: position (m) and fixed-axis roll/pitch/yaw (rad, URDF order)."""
 
-    xyz: tuple[float, float, float]
-    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    xyz: tuple[float, float, float] = Field(description="palm centre in the object frame, m")
+    rpy: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="palm orientation: fixed-axis roll, "
+                                            "pitch, yaw, RADIANS (URDF order); [3.1416, 0, 0] faces down")
 
 
 class WRTConfig(Strict):
     """A world-relative trajectory (§3.6): waypoints relative to the object, fingers, kind."""
 
-    name: SafeName
-    kind: WRTKind
-    waypoints: list[Waypoint] = Field(min_length=2)
+    name: SafeName = Field(description="unique within the object; letters, digits, '_' and '-'")
+    kind: WRTKind = Field(description="goal (the grasp; exactly the first one is used), info (a touch to "
+                                      "learn the pose), reorient (lift and turn the object), sweep")
+    waypoints: list[Waypoint] = Field(min_length=2, description="at least two palm poses, first to last; the "
+                                                                "hand moves in straight lines between them and "
+                                                                "stops at the first contact")
     spread: float = Field(0.0, ge=0.0, le=3.1416, description="BarrettHand spread angle, rad")
-    close: bool = True
+    close: bool = Field(True, description="close the fingers at the last waypoint (or at the stop)")
     # Negative: proximal links opened past parallel to the palm normal (the BH8-280 proximal joint
     # opens out towards the palm plane), which widens the mouth between the inward-bent fingertips
     # enough for a handle or a can to enter the hand (App. C hand model).
@@ -86,10 +73,13 @@ class RequiredContact(Strict):
     normal is within ``max_angle`` of ``normal`` (object frame): where a power grasp puts that
     finger, not merely somewhere near it."""
 
-    sensors: list[str] = Field(min_length=1)
-    near: Optional[tuple[float, float, float]] = None
-    radius: float = Field(0.04, gt=0)
-    normal: Optional[tuple[float, float, float]] = None
+    sensors: list[str] = Field(min_length=1, description="sensor names of configs/hand.yaml, any one of which "
+                                                         "must touch")
+    near: Optional[tuple[float, float, float]] = Field(None, description="where the contact must be, object "
+                                                                         "frame, m (null: anywhere)")
+    radius: float = Field(0.04, gt=0, description="how far from 'near' the contact may be, m")
+    normal: Optional[tuple[float, float, float]] = Field(None, description="outward surface normal the "
+                                                                           "contact must face (null: any)")
     max_angle: float = Field(1.0472, gt=0, le=3.1416, description="rad, about normal (default 60°)")
 
     @field_validator("normal")
@@ -103,15 +93,18 @@ class RequiredContact(Strict):
 class GoalConfig(Strict):
     """Goal region of Fig. 4-5: tolerances on e⁻¹·w, and the required contacts."""
 
-    x_tol: float = Field(gt=0)
-    y_tol: float = Field(gt=0)
-    theta_tol: Optional[float] = Field(None, gt=0)
-    contacts: list[RequiredContact] = Field(default_factory=list)
+    x_tol: float = Field(gt=0, description="success needs |x| of e⁻¹·w within this, m")
+    y_tol: float = Field(gt=0, description="success needs |y| of e⁻¹·w within this, m")
+    theta_tol: Optional[float] = Field(None, gt=0, description="and |θ| within this, rad (null: any θ, for a "
+                                                               "rotationally symmetric object)")
+    contacts: list[RequiredContact] = Field(default_factory=list, description="contacts the grasp must make")
 
 
 class GridSpec(Strict):
-    shape: tuple[int, int, int]
-    spacing: tuple[float, float, float]
+    """The belief grid around the estimate: cells along x, y, θ and their spacing."""
+
+    shape: tuple[int, int, int] = Field(description="cells along x, y, θ; odd, so the estimate is a cell")
+    spacing: tuple[float, float, float] = Field(description="cell size along x (m), y (m), θ (rad)")
 
     @field_validator("shape")
     @classmethod
@@ -135,8 +128,8 @@ class GridSpec(Strict):
 class UncertaintyPreset(Strict):
     """Initial Gaussian belief (σx, σy, σθ) and its grid."""
 
-    sigma: tuple[float, float, float]
-    grid: GridSpec
+    sigma: tuple[float, float, float] = Field(description="standard deviations σx (m), σy (m), σθ (rad)")
+    grid: GridSpec = Field(description="the belief grid of this preset")
 
     @field_validator("sigma")
     @classmethod
@@ -147,17 +140,22 @@ class UncertaintyPreset(Strict):
 
 
 class ObjectConfig(Strict):
-    name: SafeName
-    description: str = ""
-    mesh: MeshSpec
-    mass: float = Field(gt=0, description="kg")
-    friction: float = Field(gt=0)
-    com: Optional[tuple[float, float, float]] = None
-    resting_pose: tuple[float, float, float]
-    goal: GoalConfig
-    wrts: list[WRTConfig] = Field(min_length=1)
-    uncertainty: dict[str, UncertaintyPreset]
-    folder: Optional[str] = Field(None, description="set by the loader")
+    """One object: ``objects/<name>/object.yaml`` (or any folder holding an ``object.yaml``)."""
+
+    name: SafeName = Field(description="the object's name, used in artifact and run file names")
+    description: str = Field("", description="free text")
+    mesh: MeshSpec = Field(description="the shape and its placement in the object frame")
+    mass: float = Field(gt=0, description="kg (the physics backend)")
+    friction: float = Field(gt=0, description="Coulomb friction coefficient against the hand and table")
+    com: Optional[tuple[float, float, float]] = Field(None, description="centre of mass in the object frame, m "
+                                                                        "(null: the origin)")
+    resting_pose: tuple[float, float, float] = Field(description="nominal pose (x m, y m, θ rad) on the table, "
+                                                                 "world frame: the initial estimate e₀")
+    goal: GoalConfig = Field(description="the goal region and required contacts (Fig. 4-5)")
+    wrts: list[WRTConfig] = Field(min_length=1, description="the world-relative trajectories (§3.6)")
+    uncertainty: dict[str, UncertaintyPreset] = Field(description="named initial beliefs; 'high' and 'low' "
+                                                                  "are required")
+    folder: Optional[str] = Field(None, description="set by the loader (do not write it)")
 
     @model_validator(mode="after")
     def _wrts(self):

@@ -1,8 +1,8 @@
 """An object's mesh in its object frame, from a file (OBJ/STL/PLY/GLB/OFF) or a recipe.
 
-The object frame (``core/object_config.py``) has z = 0 on the table. A file is scaled to
-metres, turned so its ``up_axis`` is +z, and (``origin: bottom_center``) shifted so the
-centre of the bottom of its bounding box is the origin; a recipe goes through the same steps.
+The object frame (``core/object_config.py``) has z = 0 on the table. A file or a recipe is
+then placed by the steps of ``mesh:`` (units, up axis, rotation, stable pose, origin, axis,
+translation: ``core/mesh_spec.py``, done by ``placement.py``).
 Scans are taken as they are — open, noisy, in several parts: only degenerate (zero-area)
 faces are dropped, nothing is "repaired" into a different shape.
 
@@ -24,19 +24,9 @@ import trimesh
 from ..core.configio import project_root
 from ..core.errors import MeshError
 from ..core.object_config import ObjectConfig
-from . import recipes
+from . import placement, recipes
 
 FORMATS = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
-
-# rotation taking each possible up axis to +z
-_UP = {
-    "+z": np.eye(3),
-    "-z": np.diag([1.0, -1.0, -1.0]),
-    "+y": np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]),
-    "-y": np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]]),
-    "+x": np.array([[0.0, 0, -1], [0, 1, 0], [1, 0, 0]]),
-    "-x": np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]),
-}
 
 _MESHES: dict[str, trimesh.Trimesh] = {}
 _FILE_HASHES: dict[tuple, str] = {}
@@ -105,7 +95,7 @@ def _check_file(cfg: ObjectConfig) -> Path:
 
 
 def mesh_digest(cfg: ObjectConfig) -> str:
-    """sha256 of what determines the mesh: file bytes or canonical recipe, plus scale/up/origin."""
+    """sha256 of what determines the mesh: file bytes or canonical recipe, plus its placement."""
     m = cfg.mesh
     if m.file is not None:
         source = {"file_sha256": _file_sha256(_check_file(cfg))}
@@ -114,7 +104,7 @@ def mesh_digest(cfg: ObjectConfig) -> str:
             source = {"recipe": recipes.canonical_recipe(m.recipe), "recipes_version": recipes.RECIPES_VERSION}
         except recipes.RecipeError as exc:
             raise _recipe_error(cfg, exc) from None
-    source.update(scale=float(m.scale), up_axis=m.up_axis, origin=m.origin)
+    source.update(m.placement_digest_fields())
     text = json.dumps(source, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -153,15 +143,10 @@ def _drop_degenerate(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
 
 
 def _place(cfg: ObjectConfig, mesh: trimesh.Trimesh) -> trimesh.Trimesh:
-    """Scale, turn up_axis to +z, then move the bbox bottom-centre to the origin if asked."""
-    m = cfg.mesh
-    T = np.eye(4)
-    T[:3, :3] = _UP[m.up_axis] * float(m.scale)
-    mesh.apply_transform(T)
-    if m.origin == "bottom_center":
-        lo, hi = mesh.bounds
-        mesh.apply_translation([-(lo[0] + hi[0]) / 2, -(lo[1] + hi[1]) / 2, -lo[2]])
-    return mesh
+    try:
+        return placement.place(mesh, cfg.mesh)
+    except placement.PlacementError as exc:
+        raise MeshError(f"{_where(cfg)}: field 'mesh.{exc.field}': {exc.problem}; {exc.fix}.") from None
 
 
 def _build(cfg: ObjectConfig) -> trimesh.Trimesh:
