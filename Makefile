@@ -7,7 +7,7 @@ BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.installed
 LOCK    = requirements.lock
 
-.PHONY: install test test-fast precompute grasp bench lock clean
+.PHONY: install test test-fast precompute grasp bench docs lock clean
 
 install: $(STAMP)
 
@@ -31,6 +31,10 @@ grasp: install
 
 bench: install
 	$(BIN)/rrg bench precompute
+
+# docs/objects.md's reference part, from the object.yaml schema (a test fails when it is stale)
+docs: install
+	$(BIN)/python -m rrg_cli.report.objects_doc
 
 lock:
 	rm -rf .lock-venv

@@ -44,7 +44,7 @@ class WRTConfig(Strict):
     """A world-relative trajectory (§3.6): waypoints relative to the object, fingers, kind."""
 
     name: SafeName = Field(description="unique within the object; letters, digits, '_' and '-'")
-    kind: WRTKind = Field(description="goal (the grasp; exactly the first one is used), info (a touch to "
+    kind: WRTKind = Field(description="goal (the grasp; the first goal WRT is the one used), info (a touch to "
                                       "learn the pose), reorient (lift and turn the object), sweep")
     waypoints: list[Waypoint] = Field(min_length=2, description="at least two palm poses, first to last; the "
                                                                 "hand moves in straight lines between them and "

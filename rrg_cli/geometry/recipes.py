@@ -45,6 +45,10 @@ class Param:
     default: object = _REQUIRED
     doc: str = ""
 
+    @property
+    def required(self) -> bool:
+        return self.default is _REQUIRED
+
 
 @dataclass(frozen=True)
 class Recipe:
