@@ -28,6 +28,14 @@ def world_fingerprint(name: str) -> dict:
     return {"backend": name}
 
 
+def precompute_collision(cfg: ObjectConfig):
+    """The PyBullet world's collision artifact of ``cfg`` (convex pieces), made if stale, as a
+    ``CollisionRecord``; pybullet is imported here, when asked for."""
+    from .pybullet.collision import precompute_collision as build
+
+    return build(cfg)
+
+
 def make_backend(name: str, cfg: ObjectConfig, seed: int, gui: bool = False, record: Path | None = None):
     """The backend called ``name`` for object ``cfg``, its noise seeded with ``seed``.
 

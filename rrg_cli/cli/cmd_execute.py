@@ -208,8 +208,13 @@ def grasp(
     records = precompute_object(cfg, uncertainty)
     if uncertainty == "high":  # the variable-resolution belief's fine grid plans on the low grid's Ω
         records += precompute_object(cfg, "low")
+    fresh = [r.wrt for r in records if not r.cached]
+    if backend == "pybullet":  # the world's convex pieces, so the trial only reads them
+        from ..backends import precompute_collision
+
+        if not precompute_collision(cfg).cached:
+            fresh.append("collision hulls")
     if not json_out:
-        fresh = [r.wrt for r in records if not r.cached]
         console.print(f"precompute: {'recomputed ' + ', '.join(fresh) if fresh else 'all artifacts up to date'}")
     run(object_name, strategy, horizon, backend, uncertainty, seed, true_pose, gui, record, json_out, out,
         transition=transition, delta=delta, leaf=leaf)

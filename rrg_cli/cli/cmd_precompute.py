@@ -34,6 +34,7 @@ def precompute(
     if not names:
         raise ConfigError("no objects found under objects/; add objects/<name>/object.yaml.")
     cfgs = [load_object(name) for name in names]  # every YAML error before the (slow) imports below
+    from ..backends import precompute_collision
     from ..wrt.precompute import precompute_object
 
     results = []
@@ -41,6 +42,7 @@ def precompute(
         wrts = wrt or [w.name for w in cfg.wrts]
         with progress(enabled=not json_out) as bar:
             tasks = {w: bar.add_task(f"{cfg.name} {w}", total=1) for w in wrts}
+            hulls = bar.add_task(f"{cfg.name} collision hulls", total=1)
 
             def on_step(w, state):
                 bar.update(tasks[w], description=f"{cfg.name} {w} ({state})")
@@ -48,11 +50,23 @@ def precompute(
             records = precompute_object(cfg, level, wrts, force=force, on_step=on_step)
             for r in records:
                 bar.update(tasks[r.wrt], completed=1, description=f"{cfg.name} {r.wrt}")
-        results.append({"object": cfg.name, "uncertainty": level, "artifacts": [asdict(r) for r in records]})
+            collision = precompute_collision(cfg)  # the PyBullet world's convex pieces
+            bar.update(hulls, completed=1)
+        results.append({
+            "object": cfg.name, "uncertainty": level,
+            "artifacts": [_artifact(r) for r in records if not r.skipped],
+            # left out of planning (warned on stderr): they never touch the object
+            "skipped_wrts": [{"wrt": r.wrt, "reason": r.skipped} for r in records if r.skipped],
+            "collision": asdict(collision),
+        })
         if not json_out:
             _print_table(results[-1])
     if json_out:
         emit_json(results[0] if object_name else results)
+
+
+def _artifact(record) -> dict:
+    return {k: v for k, v in asdict(record).items() if k != "skipped"}
 
 
 def _print_table(result: dict) -> None:
@@ -63,7 +77,12 @@ def _print_table(result: dict) -> None:
         t.add_row(a["wrt"], a["kind"], f"{a['cells']:,}", str(a["clusters_initial"]), str(a["clusters_pruned"]),
                   str(a["clusters_final"]), "yes" if a["cached"] else "no", f"{a['seconds']:.2f}")
     console.print(t)
-    if all(a["cached"] for a in result["artifacts"]):
+    for skip in result["skipped_wrts"]:
+        console.print(f"[yellow]left out of planning:[/] {skip['wrt']}: {skip['reason']}")
+    c = result["collision"]
+    console.print(f"collision hulls: {c['hulls']} ({'convex mesh, none needed' if c['path'] is None else c['path']}"
+                  f"{', cached' if c['cached'] else ''})")
+    if all(a["cached"] for a in result["artifacts"]) and result["collision"]["cached"]:
         console.print("[green]Nothing to do:[/] every artifact is up to date.")
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
+from ..backends import precompute_collision
 from ..core.errors import RrgError
 from ..core.object_config import load_object
 from ..wrt.precompute import precompute_object
@@ -61,6 +62,8 @@ def keyed_trials(experiment: Experiment, on_precompute: Callable[[str, str], Non
             precompute_object(cfg, spec.uncertainty)
             if spec.uncertainty == "high":  # the variable-resolution belief's fine grid plans on the low Ω
                 precompute_object(cfg, "low")
+            if spec.backend == "pybullet":  # the world's convex pieces: no worker decomposes the mesh
+                precompute_collision(cfg)
             inputs[where] = object_inputs(*where)
         out.append((spec, trial_key(spec, inputs[where])))
     return out

@@ -103,7 +103,7 @@ def _fresh(base: PlanningModel, choice, goal, clock: "_Clock", robot, goal_table
     return PlanningModel(object=base.object, hand=base.hand, sdf=base.sdf, omegas=base.omegas, params=choice.params,
                          feasible=clock.timed(FeasibilityCache(robot)),
                          tree_feasible=clock.timed(tree_feasibility(robot)), goal=goal, goal_tables=goal_tables,
-                         transitions=dict(choice.transitions))
+                         transitions=dict(choice.transitions), skipped=dict(base.skipped))
 
 
 def _run(spec: TrialSpec, params):

@@ -14,7 +14,6 @@ import typing
 from pathlib import Path
 
 from pydantic import BaseModel
-from pydantic_core import PydanticUndefined
 
 from ..core.configio import project_root
 from ..core.mesh_spec import MeshSpec

@@ -26,6 +26,11 @@ OMEGA_GRID = "grid"
 CLUSTERS_INITIAL = "clusters_initial"
 CLUSTERS_PRUNED = "clusters_pruned"
 CLUSTERS_FINAL = "clusters_final"
+# root attr (str) of a WRT left out of planning (it never touches the object anywhere on the
+# grid): the reason; such an artifact holds no groups, and records the miss so it is not
+# simulated again
+OMEGA_SKIPPED = "skipped"
+OMEGA_CELLS = "n_cells"  # root attr (int) of a skipped WRT: the grid poses simulated
 
 # --- finite: chapter-2 models and policies (stages "finite", "policy") ---------------------
 

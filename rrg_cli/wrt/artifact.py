@@ -28,6 +28,26 @@ class OmegaArtifact:
     key: str
 
 
+@dataclass(frozen=True)
+class SkippedWRT:
+    """A WRT left out of planning, as its (group-less) Ω artifact records it."""
+
+    wrt: str
+    kind: str
+    reason: str
+    cells: int
+    path: Path
+    key: str
+
+
+def write_skipped(path: Path, key: str, wrt: str, kind: str, reason: str, cells: int, config: dict) -> None:
+    with write_artifact(path, STAGE, key, config) as f:
+        f.attrs[names.OMEGA_SKIPPED] = reason
+        f.attrs[names.OMEGA_WRT] = wrt
+        f.attrs[names.OMEGA_KIND] = kind
+        f.attrs[names.OMEGA_CELLS] = int(cells)
+
+
 def write_omega(path: Path, key: str, table: OmegaTable, clusters: ClusterSet, config: dict) -> None:
     with write_artifact(path, STAGE, key, config) as f:
         g = f.create_group(names.OMEGA_TABLE)
@@ -45,13 +65,18 @@ def write_omega(path: Path, key: str, table: OmegaTable, clusters: ClusterSet, c
             write_array(c, a, getattr(clusters, a))
 
 
-def read_omega(path: Path, key: str) -> OmegaArtifact | None:
-    """The artifact at ``path`` if it is complete and made from ``key``; else None (a miss)."""
+def read_omega(path: Path, key: str) -> OmegaArtifact | SkippedWRT | None:
+    """The artifact at ``path`` if it is complete and made from ``key`` (a skipped WRT's record
+    is one too); else None (a miss)."""
     f = open_artifact(path, STAGE, key)
     if f is None:
         return None
     try:
         with f:
+            if names.OMEGA_SKIPPED in f.attrs:
+                return SkippedWRT(wrt=str(f.attrs[names.OMEGA_WRT]), kind=str(f.attrs[names.OMEGA_KIND]),
+                                  reason=str(f.attrs[names.OMEGA_SKIPPED]), cells=int(f.attrs[names.OMEGA_CELLS]),
+                                  path=Path(path), key=key)
             g, c = f[names.OMEGA_TABLE], f[names.OMEGA_CLUSTERS]
             table = OmegaTable(
                 wrt=str(g.attrs[names.OMEGA_WRT]),

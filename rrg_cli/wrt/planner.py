@@ -68,7 +68,8 @@ def with_search(params: PlannerConfig, **update) -> PlannerConfig:
 def planning_model(cfg: ObjectConfig, level: str = "high", params: PlannerConfig | None = None,
                    robot: Robot | None = None, goal: GoalConfig | None = None,
                    coarse: PlanningModel | None = None, transitions: dict | None = None) -> PlanningModel:
-    """Load (computing what is stale) everything the planner reads for ``cfg``; ``goal``: the
+    """Load (computing what is stale) everything the planner reads for ``cfg`` (its WRTs that
+    never touch the object left out, in ``skipped``); ``goal``: the
     goal condition to plan with (default the object's; a calibration may scale it);
     ``coarse``: for a fine-grid model, the coarse model whose tables the goal condition reads;
     ``transitions``: per WRT, its own fitted transition (a calibration's).
@@ -78,11 +79,18 @@ def planning_model(cfg: ObjectConfig, level: str = "high", params: PlannerConfig
     and not the loading.
     """
     model = object_model(cfg)
+    omegas, skipped = load_omegas(cfg, level)
+    if coarse is not None:  # a fine model offers only what the coarse one can replay too
+        skipped = {**{w: r for w, r in coarse.skipped.items() if w in omegas}, **skipped}
+        omegas = {w: a for w, a in omegas.items() if w not in skipped}
+    # the search offers only the WRTs with an Ω (a WRT that never touches is left out)
+    planned = cfg if not skipped else cfg.model_copy(update={"wrts": [w for w in cfg.wrts if w.name in omegas]})
     planning = PlanningModel(
-        object=cfg,
+        object=planned,
         hand=model.hand,
         sdf=model.sdf,
-        omegas=load_omegas(cfg, level),
+        omegas=omegas,
+        skipped=skipped,
         params=params or load_planner(),
         feasible=FeasibilityCache(robot or default_robot()),
         tree_feasible=tree_feasibility(robot or default_robot()),

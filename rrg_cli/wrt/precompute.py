@@ -3,11 +3,17 @@
 One artifact per (object, WRT, grid, hand, sensor model), keyed by a content hash of exactly
 those inputs: editing one WRT's waypoints recomputes that WRT alone, and an unchanged input
 set does no work.
+
+A WRT other than the goal that never touches the object at any grid pose tells the belief
+nothing: it is left out of planning with a :class:`SkippedWRTWarning`, and its artifact records
+the miss (so it is neither simulated nor warned about silently again). A goal WRT that never
+touches stays an error: nothing can be grasped.
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -26,7 +32,7 @@ from ..robot.wam import Robot
 from ..store.h5 import artifact_path
 from ..store.keys import cache_key
 from ..store.sdf_cache import load_or_build_sdf
-from .artifact import STAGE, OmegaArtifact, read_omega, write_omega
+from .artifact import STAGE, OmegaArtifact, SkippedWRT, read_omega, write_omega, write_skipped
 from . import clusters
 from .clusters import cluster_observations
 from .likelihood import contact_loglik
@@ -90,6 +96,10 @@ def omega_inputs(model: ObjectModel, wrt: WRTConfig, level: str, clustering: Clu
     }
 
 
+class SkippedWRTWarning(UserWarning):
+    """A WRT never touches the object and is left out of planning."""
+
+
 @dataclass(frozen=True)
 class PrecomputeRecord:
     wrt: str
@@ -101,6 +111,7 @@ class PrecomputeRecord:
     clusters_pruned: int
     clusters_final: int
     seconds: float
+    skipped: str = ""  # why the WRT is left out of planning ("" when it is not)
 
 
 def omega_location(model: ObjectModel, wrt: WRTConfig, level: str, clustering: ClusteringParams):
@@ -108,15 +119,23 @@ def omega_location(model: ObjectModel, wrt: WRTConfig, level: str, clustering: C
     return artifact_path(STAGE, key, f"{model.config.name}-{wrt.name}-{level}"), key
 
 
+def skip_warning(cfg: ObjectConfig, skipped: SkippedWRT, level: str) -> None:
+    warnings.warn(f"{cfg.path}: {skipped.reason} ({level} uncertainty), so it is left out of planning; "
+                  f"move its waypoints onto the object (see 'rrg check --object {cfg.name}').",
+                  SkippedWRTWarning, stacklevel=3)
+
+
 def build_omega(model: ObjectModel, wrt: WRTConfig, level: str, clustering: ClusteringParams,
-                path: Path, key: str) -> OmegaArtifact:
+                path: Path, key: str) -> OmegaArtifact | SkippedWRT:
     preset = model.config.preset(level)
     table = compute_omega(model.scene, model.hand, wrt, model.config.resting_pose, preset.grid)
     if not (table.contact_point >= 0).any():
-        raise InfeasibleError(
-            f"{model.config.path}: WRT '{wrt.name}' never touches the object at any of the "
-            f"{table.n_cells:,} grid poses; move its waypoints onto the object."
-        )
+        reason = f"WRT '{wrt.name}' never touches the object at any of the {table.n_cells:,} grid poses"
+        if wrt.kind == "goal":
+            raise InfeasibleError(f"{model.config.path}: goal {reason}; move its waypoints onto the object.")
+        inputs = omega_inputs(model, wrt, level, clustering)
+        write_skipped(path, key, wrt.name, wrt.kind, reason, table.n_cells, inputs)
+        return SkippedWRT(wrt.name, wrt.kind, reason, table.n_cells, Path(path), key)
     clusters = cluster_observations(table, model.hand, model.sdf, preset.sigma, clustering, contact_loglik)
     write_omega(path, key, table, clusters, omega_inputs(model, wrt, level, clustering))
     return OmegaArtifact(table, clusters, path, key)
@@ -143,6 +162,11 @@ def precompute_object(
             on_step(wrt.name, "cached" if cached else "computing")
         if art is None:
             art = build_omega(model, wrt, level, clustering, path, key)
+        if isinstance(art, SkippedWRT):
+            skip_warning(cfg, art, level)
+            out.append(PrecomputeRecord(wrt.name, wrt.kind, str(path), cached, art.cells, 0, 0, 0,
+                                        time.perf_counter() - t0, skipped=art.reason))
+            continue
         out.append(PrecomputeRecord(
             wrt=wrt.name,
             kind=wrt.kind,
@@ -157,13 +181,19 @@ def precompute_object(
     return out
 
 
-def load_omegas(cfg: ObjectConfig, level: str = "high") -> dict[str, OmegaArtifact]:
-    """Every WRT's Ω artifact, computing the stale ones (the on-line loop's entry point)."""
+def load_omegas(cfg: ObjectConfig, level: str = "high") -> tuple[dict[str, OmegaArtifact], dict[str, str]]:
+    """Every WRT's Ω artifact, computing the stale ones (the on-line loop's entry point), and
+    the WRTs left out of planning with why (warned). -> (artifacts by WRT, reasons by WRT)."""
     model = object_model(cfg)
     clustering = load_planner().clustering
-    arts = {}
+    arts, skipped = {}, {}
     for wrt in cfg.wrts:
         path, key = omega_location(model, wrt, level, clustering)
         art = read_omega(path, key)
-        arts[wrt.name] = art if art is not None else build_omega(model, wrt, level, clustering, path, key)
-    return arts
+        art = art if art is not None else build_omega(model, wrt, level, clustering, path, key)
+        if isinstance(art, SkippedWRT):
+            skip_warning(cfg, art, level)
+            skipped[wrt.name] = art.reason
+        else:
+            arts[wrt.name] = art
+    return arts, skipped

@@ -67,6 +67,7 @@ class PlanningModel:
     # per WRT, the transition fitted to that WRT's own moves (``rrg calibrate``); the others use
     # params.transition
     transitions: dict = field(default_factory=dict)
+    skipped: dict[str, str] = field(default_factory=dict)  # WRTs left out of planning: why (precompute)
     goal_masks: dict[str, np.ndarray] = field(default_factory=dict)
     _goal_ok: dict = field(default_factory=dict)  # per goal WRT: its table's cells with the contacts
     _loglik_cache: dict = field(default_factory=dict)

@@ -89,7 +89,9 @@ def test_cli_json_output_has_the_issue_keys(box_dir, capsys):
         main(["precompute", "--object", str(box_dir), "--json"])
     assert exc.value.code == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"object", "uncertainty", "artifacts"}
+    assert set(out) == {"object", "uncertainty", "artifacts", "skipped_wrts", "collision"}
+    assert out["skipped_wrts"] == []
+    assert out["collision"]["path"] is None and out["collision"]["hulls"] == 1  # a box is convex
     assert set(out["artifacts"][0]) == {"wrt", "kind", "path", "cached", "cells", "clusters_initial",
                                         "clusters_pruned", "clusters_final", "seconds"}
 
@@ -125,9 +127,60 @@ def test_each_canonical_is_its_clusters_most_likely_member(box_dir):
     model = object_model(cfg)
     merge_all = load_planner().clustering.model_copy(update={"merge_entropy_fraction": 1.0, "merge_std_abs": 1.0})
     sigma = cfg.preset("high").sigma
-    for art in load_omegas(cfg, "high").values():
+    for art in load_omegas(cfg, "high")[0].values():
         prior = gaussian_prior(art.table.grid, sigma)
         for clusters in (art.clusters, cluster_observations(art.table, model.hand, model.sdf, sigma, merge_all,
                                                             contact_loglik)):
             for c, members in enumerate(clusters.members):
                 assert prior[clusters.canonical[c]] == pytest.approx(prior[members].max(), rel=1e-12)
+
+
+@pytest.fixture
+def missing_dir(small_box):
+    """The test box with a third WRT that comes down 40 cm beside it: it never touches."""
+    td = small_box.top_down
+    return small_box("missbox", size=(0.06, 0.10, 0.12), shape=(11, 11, 5), sigma=(0.03, 0.03, 0.3),
+                     wrts=[td("goal", "goal", 0.0, 0.0, 0.15, 1.5708), td("info1", "info", -0.04, 0.0, 0.15, 0.0),
+                           td("astray", "info", 0.40, 0.0, 0.15, 0.0)])
+
+
+def test_a_wrt_that_never_touches_is_warned_skipped_and_planning_uses_the_rest(missing_dir):
+    from rrg_cli.wrt.planner import planning_model
+    from rrg_cli.wrt.precompute import SkippedWRTWarning
+
+    cfg = load_object(missing_dir)
+    with pytest.warns(SkippedWRTWarning, match=r"'astray' never touches.*left out of planning"):
+        records = precompute_object(cfg)
+    assert [(r.wrt, bool(r.skipped)) for r in records] == [("goal", False), ("info1", False), ("astray", True)]
+    # the miss is recorded in the cache: the next run does not simulate it again, and says so again
+    with pytest.warns(SkippedWRTWarning):
+        again = precompute_object(load_object(missing_dir))
+    assert all(r.cached for r in again) and again[2].skipped == records[2].skipped
+    with pytest.warns(SkippedWRTWarning):
+        model = planning_model(cfg, "high")
+    assert [w.name for w in model.object.wrts] == ["goal", "info1"]
+    assert set(model.omegas) == {"goal", "info1"} and set(model.skipped) == {"astray"}
+    assert {w.name for w in cfg.wrts} == {"goal", "info1", "astray"}  # the object itself is unchanged
+
+
+def test_cli_precompute_reports_the_skipped_wrt_in_json_and_exits_zero(missing_dir, capsys):
+    from rrg_cli.cli.app import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["precompute", "--object", str(missing_dir), "--json"])
+    assert exc.value.code == 0
+    captured = capsys.readouterr()
+    out = json.loads(captured.out)
+    assert [a["wrt"] for a in out["artifacts"]] == ["goal", "info1"]
+    assert [s["wrt"] for s in out["skipped_wrts"]] == ["astray"]
+    assert "never touches" in out["skipped_wrts"][0]["reason"]
+    assert "warning:" in captured.err and "astray" in captured.err
+
+
+def test_a_goal_wrt_that_never_touches_is_still_fatal(small_box):
+    from rrg_cli.core.errors import InfeasibleError
+
+    td = small_box.top_down
+    folder = small_box("missgoal", shape=(11, 11, 5), wrts=[td("goal", "goal", 0.40, 0.0, 0.15, 1.5708)])
+    with pytest.raises(InfeasibleError, match=r"goal WRT 'goal' never touches"):
+        precompute_object(load_object(folder))

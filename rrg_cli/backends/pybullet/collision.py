@@ -1,19 +1,24 @@
 """Collision shapes of the object (DESIGN.md §4.5): convex pieces, since Bullet collides
 convex hulls. A convex mesh is its own piece; a concave one is cut by V-HACD (inside
 pybullet), its bulging hulls re-cut, and the pieces cached as an HDF5 artifact (stage
-"collision") keyed by the mesh digest and the settings below.
+"collision") keyed by the mesh digest and the settings below. ``rrg precompute`` makes it
+(:func:`precompute_collision`, imported lazily by ``rrg_cli.backends``) so trials only read it.
 """
 
 from __future__ import annotations
 
 import shutil
 import tempfile
+import time
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
+from ...core.object_config import ObjectConfig
+from ...geometry.mesh import load_object_mesh, mesh_digest
 from ...store import names
 from ...store.h5 import CacheMissWarning, artifact_path, open_artifact, write_array, write_artifact
 from ...store.keys import cache_key
@@ -110,36 +115,71 @@ def _refine_hulls(mesh: trimesh.Trimesh, hulls: list[np.ndarray], max_bulge: flo
     return out
 
 
+@dataclass(frozen=True)
+class CollisionRecord:
+    """The collision artifact of one mesh: where (None for a convex mesh, which needs none),
+    whether it was already cached, how many hulls, and the seconds it took."""
+
+    path: str | None
+    cached: bool
+    hulls: int
+    seconds: float
+
+
+def _read_hulls(path: Path, key: str) -> list[np.ndarray] | None:
+    f = open_artifact(path, "collision", key)
+    if f is None:
+        return None
+    try:
+        with f:
+            g = f[names.COLLISION_GROUP]
+            verts = np.asarray(g[names.COLLISION_VERTICES][()], float)
+            offsets = np.asarray(g[names.COLLISION_OFFSETS][()], int)
+        if verts.ndim == 2 and verts.shape[1] == 3 and offsets[0] == 0 and offsets[-1] == len(verts):
+            return [verts[a:b] for a, b in zip(offsets[:-1], offsets[1:])]
+        raise ValueError(f"vertices {verts.shape} and offsets {offsets.shape} do not fit")
+    except (KeyError, ValueError, OSError) as exc:
+        warnings.warn(f"{path}: cache file not usable ({exc}); recomputing it.", CacheMissWarning, stacklevel=3)
+        return None
+
+
+def _decompose(mesh: trimesh.Trimesh) -> list[np.ndarray]:
+    hulls = _vhacd(mesh)
+    if not hulls:  # V-HACD gave nothing usable: one hull is better than no collision at all
+        return [np.asarray(mesh.convex_hull.vertices, float)]
+    if mesh.is_watertight:  # the bulge is measured by inside/outside, which needs a closed mesh
+        return _refine_hulls(mesh, hulls, REFINE["max_bulge"], REFINE["depth"], REFINE["samples"])
+    return hulls
+
+
+def _collision(mesh: trimesh.Trimesh, digest: str, stem: str) -> tuple[list[np.ndarray], CollisionRecord]:
+    t0 = time.perf_counter()
+    if mesh.is_watertight and mesh.is_convex:
+        return [np.asarray(mesh.vertices, float)], CollisionRecord(None, True, 1, time.perf_counter() - t0)
+    key = cache_key("collision", _collision_inputs(digest))
+    path = artifact_path("collision", key, stem)
+    hulls = _read_hulls(path, key)
+    cached = hulls is not None
+    if hulls is None:
+        hulls = _decompose(mesh)
+        with write_artifact(path, "collision", key, _collision_inputs(digest)) as out:
+            g = out.create_group(names.COLLISION_GROUP)
+            write_array(g, names.COLLISION_VERTICES, np.concatenate(hulls).astype(np.float64))
+            write_array(g, names.COLLISION_OFFSETS, np.cumsum([0] + [len(h) for h in hulls]).astype(np.int64))
+    return hulls, CollisionRecord(str(path), cached, len(hulls), time.perf_counter() - t0)
+
+
 def collision_hulls(mesh: trimesh.Trimesh, digest: str, stem: str = "") -> list[np.ndarray]:
     """Convex pieces for the physics of ``mesh`` (object frame): the mesh itself if it is
     convex, else its V-HACD decomposition, cached as an HDF5 artifact keyed by the mesh digest.
     -> list of (k, 3) float vertex arrays."""
-    if mesh.is_watertight and mesh.is_convex:
-        return [np.asarray(mesh.vertices, float)]
-    key = cache_key("collision", _collision_inputs(digest))
-    path = artifact_path("collision", key, stem)
-    f = open_artifact(path, "collision", key)
-    if f is not None:
-        try:
-            with f:
-                g = f[names.COLLISION_GROUP]
-                verts = np.asarray(g[names.COLLISION_VERTICES][()], float)
-                offsets = np.asarray(g[names.COLLISION_OFFSETS][()], int)
-            if verts.ndim == 2 and verts.shape[1] == 3 and offsets[0] == 0 and offsets[-1] == len(verts):
-                return [verts[a:b] for a, b in zip(offsets[:-1], offsets[1:])]
-            raise ValueError(f"vertices {verts.shape} and offsets {offsets.shape} do not fit")
-        except (KeyError, ValueError, OSError) as exc:
-            warnings.warn(f"{path}: cache file not usable ({exc}); recomputing it.", CacheMissWarning, stacklevel=2)
-    hulls = _vhacd(mesh)
-    if not hulls:  # V-HACD gave nothing usable: one hull is better than no collision at all
-        hulls = [np.asarray(mesh.convex_hull.vertices, float)]
-    elif mesh.is_watertight:  # the bulge is measured by inside/outside, which needs a closed mesh
-        hulls = _refine_hulls(mesh, hulls, REFINE["max_bulge"], REFINE["depth"], REFINE["samples"])
-    with write_artifact(path, "collision", key, _collision_inputs(digest)) as out:
-        g = out.create_group(names.COLLISION_GROUP)
-        write_array(g, names.COLLISION_VERTICES, np.concatenate(hulls).astype(np.float64))
-        write_array(g, names.COLLISION_OFFSETS, np.cumsum([0] + [len(h) for h in hulls]).astype(np.int64))
-    return hulls
+    return _collision(mesh, digest, stem)[0]
+
+
+def precompute_collision(cfg: ObjectConfig) -> CollisionRecord:
+    """Make sure the object's collision artifact exists (the ``precompute`` stage calls this,
+    so that a trial does not spend its first seconds decomposing the mesh)."""
+    return _collision(load_object_mesh(cfg), mesh_digest(cfg), cfg.name)[1]
 
 
 def hulls_obj(hulls: list[np.ndarray], path: Path) -> None:

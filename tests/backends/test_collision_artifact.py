@@ -1,0 +1,43 @@
+"""The collision hulls are a precompute artifact: made once, keyed by the mesh, and a trial's
+world only reads them."""
+
+import pytest
+
+from backend_objects import box_config
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("RRG_CACHE", str(tmp_path / "cache"))
+
+
+def ring_config():
+    """A tape roll: concave, so it needs a decomposition."""
+    return box_config(name="testring", mesh={"recipe": {"kind": "tube", "outer_radius": 0.05, "inner_radius": 0.038,
+                                                        "height": 0.048}})
+
+
+def test_precompute_makes_the_hulls_and_the_world_only_reads_them(monkeypatch):
+    from rrg_cli.backends import precompute_collision
+    from rrg_cli.backends.pybullet import PyBulletBackend, collision
+
+    first = precompute_collision(ring_config())
+    assert first.path is not None and not first.cached and first.hulls > 1
+    again = precompute_collision(ring_config())
+    assert again.cached and again.path == first.path and again.hulls == first.hulls
+
+    def no_decomposition(mesh):
+        raise AssertionError("the trial decomposed the mesh")
+
+    monkeypatch.setattr(collision, "_decompose", no_decomposition)
+    with PyBulletBackend(ring_config(), 0):
+        pass  # built the world from the cached hulls
+
+
+def test_a_convex_mesh_needs_no_artifact():
+    from rrg_cli.backends import precompute_collision
+
+    rec = precompute_collision(box_config())
+    assert rec.path is None and rec.hulls == 1
