@@ -67,7 +67,9 @@ def describe_validation_error(path: Path, exc: ValidationError) -> str:
     """One sentence for the first validation problem (the rest follow in brackets)."""
     errors = exc.errors()
     first = errors[0]
-    field = ".".join(str(p) for p in first["loc"]) or "(top level)"
+    # a union's members appear in the location as tags ("literal['a','b']", "tuple[float, ...]"):
+    # the user wrote the field, not the member
+    field = ".".join(str(p) for p in first["loc"] if not (isinstance(p, str) and "[" in p)) or "(top level)"
     msg = first["msg"]
     if first["type"] == "extra_forbidden":
         fix = "remove it or correct its spelling"

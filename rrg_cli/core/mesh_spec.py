@@ -18,13 +18,15 @@ hashes it (``mesh_digest``), exactly as before they existed: no cache is invalid
 
 from __future__ import annotations
 
+import math
 from typing import Literal, Optional, Union
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, StrictInt, field_validator, model_validator
 
 from .configio import Strict
 
 UpAxis = Literal["+z", "+y", "-y", "+x", "-x", "-z"]
+ORIGINS = ("bottom_center", "as_is", "com")
 
 
 class RotationSpec(Strict):
@@ -51,7 +53,7 @@ class AxisSpec(Strict):
     through: Optional[tuple[float, float]] = Field(
         None, description="[x, y] in metres, in the frame after steps 1-4: the vertical line through this "
                           "point becomes the z axis")
-    cylinder: Optional[Union[Literal["all"], int]] = Field(
+    cylinder: Optional[Union[Literal["all"], StrictInt]] = Field(
         None, description="fit the axis to a cylinder-like part: 'all' (the whole mesh) or a part index "
                           "(0 = the connected piece with the largest surface area, 1 the next, ...); the axis "
                           "is the centre of a least-squares circle through the part's side-wall vertices "
@@ -63,11 +65,12 @@ class AxisSpec(Strict):
             raise ValueError("give exactly one of 'through' or 'cylinder'")
         return self
 
-    @field_validator("cylinder")
+    @field_validator("cylinder", mode="before")
     @classmethod
     def _index(cls, v):
-        if isinstance(v, int) and v < 0:
-            raise ValueError("a part index counts from 0 (the largest part)")
+        # one sentence here rather than pydantic's one per member of the union
+        if v is not None and v != "all" and (isinstance(v, bool) or not isinstance(v, int) or v < 0):
+            raise ValueError(f"{v!r} is not a part; give 'all' or a part index counted from 0, the largest part")
         return v
 
 
@@ -96,6 +99,15 @@ class MeshSpec(Strict):
                                                        "x and y of 'origin' (step 5)")
     translation: tuple[float, float, float] = Field(
         (0.0, 0.0, 0.0), description="a last shift of the placed mesh, metres, object frame (step 6)")
+
+    @field_validator("origin", mode="before")
+    @classmethod
+    def _origin(cls, v):
+        point = isinstance(v, (list, tuple)) and len(v) == 3 and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in v)
+        if (v not in ORIGINS) if isinstance(v, str) else not point:
+            raise ValueError(f"{v!r} is not an origin; use one of {', '.join(ORIGINS)} or a point [x, y, z] of finite numbers, metres")
+        return v
 
     @model_validator(mode="after")
     def _one_source(self):

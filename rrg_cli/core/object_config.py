@@ -152,7 +152,8 @@ class ObjectConfig(Strict):
     resting_pose: tuple[float, float, float] = Field(description="nominal pose (x m, y m, θ rad) on the table, "
                                                                  "world frame: the initial estimate e₀")
     goal: GoalConfig = Field(description="the goal region and required contacts (Fig. 4-5)")
-    wrts: list[WRTConfig] = Field(min_length=1, description="the world-relative trajectories (§3.6)")
+    wrts: list[WRTConfig] = Field(min_length=1, description="the world-relative trajectories (§3.6): names "
+                                                            "unique, at least one of kind 'goal'")
     uncertainty: dict[str, UncertaintyPreset] = Field(description="named initial beliefs; 'high' and 'low' "
                                                                   "are required")
     folder: Optional[str] = Field(None, description="set by the loader (do not write it)")

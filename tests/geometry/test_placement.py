@@ -149,6 +149,10 @@ def test_old_fields_keep_their_digest_and_new_fields_change_it(tmp_path):
     ("axis: {}", "mesh.axis"),
     ("units: cm", "mesh.units"),
     ("axis: {cylinder: -1}", "mesh.axis.cylinder"),
+    ("axis: {cylinder: true}", "mesh.axis.cylinder"),
+    ("origin: center", "mesh.origin'"),
+    ("origin: [0, 0, .nan]", "mesh.origin'"),
+    ("origin: [0, 0]", "mesh.origin'"),
 ])
 def test_bad_placement_fields_are_one_sentence_naming_the_field(tmp_path, fields, field):
     with pytest.raises(ConfigError) as exc:
