@@ -149,6 +149,8 @@ def run(object_name: str, strategy: str, horizon: Optional[int], backend_name: s
         "record": str(log.path),
         "pictures": images,
         "transition": choice.source,
+        # WRTs the planner could not offer: they never touch the object on the grid (precompute)
+        "skipped_wrts": [{"wrt": w, "reason": r} for w, r in {**model.skipped, **(fine.skipped if fine else {})}.items()],
     }
     if json_out:
         emit_json(payload)

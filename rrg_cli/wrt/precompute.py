@@ -6,8 +6,8 @@ set does no work.
 
 A WRT other than the goal that never touches the object at any grid pose tells the belief
 nothing: it is left out of planning with a :class:`SkippedWRTWarning`, and its artifact records
-the miss (so it is neither simulated nor warned about silently again). A goal WRT that never
-touches stays an error: nothing can be grasped.
+the miss, so a later run reads it instead of simulating the WRT again (and warns again). A goal
+WRT that never touches stays an error: nothing can be grasped.
 """
 
 from __future__ import annotations

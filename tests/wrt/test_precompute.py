@@ -184,3 +184,20 @@ def test_a_goal_wrt_that_never_touches_is_still_fatal(small_box):
     folder = small_box("missgoal", shape=(11, 11, 5), wrts=[td("goal", "goal", 0.40, 0.0, 0.15, 1.5708)])
     with pytest.raises(InfeasibleError, match=r"goal WRT 'goal' never touches"):
         precompute_object(load_object(folder))
+
+
+def test_the_loop_runs_rrg_info_with_the_remaining_wrts(missing_dir):
+    import numpy as np
+
+    from rrg_cli.backends import make_backend
+    from rrg_cli.wrt.loop import run_trial
+    from rrg_cli.wrt.planner import planning_model
+    from rrg_cli.wrt.precompute import SkippedWRTWarning
+
+    cfg = load_object(missing_dir)
+    with pytest.warns(SkippedWRTWarning):
+        model = planning_model(cfg, "high")
+    result = run_trial(cfg, model, "rrg-info", make_backend("geometric", cfg, seed=0), np.array([0.02, 0.0, 0.1]),
+                       seed=0, horizon=1)
+    assert result.actions >= 1
+    assert {s.wrt for s in result.steps} <= {"goal", "info1"}
