@@ -77,21 +77,27 @@ def _default(field) -> str:
     return f"`{d}`"
 
 
-def _nested(t) -> list[type[BaseModel]]:
+def _nested(t) -> list[tuple[type[BaseModel], str]]:
+    """Models inside annotation ``t``, each with the YAML suffix reaching it ('[]' a list item,
+    '.<name>' a map value)."""
     if isinstance(t, type) and issubclass(t, BaseModel):
-        return [t]
-    return [m for a in typing.get_args(t) for m in _nested(a)]
+        return [(t, "")]
+    origin, args = typing.get_origin(t), typing.get_args(t)
+    suffix = "[]" if origin is list else ".<name>" if origin is dict else ""
+    return [(m, suffix + s) for a in (args[1:] if origin is dict else args) for m, s in _nested(a)]
 
 
-def _models(root: type[BaseModel]) -> list[type[BaseModel]]:
-    """``root`` and every model it nests, in reading order (breadth first)."""
-    order, queue = [], [root]
+def _models(root: type[BaseModel]) -> list[tuple[type[BaseModel], str]]:
+    """``root`` and every model it nests with its YAML path, in reading order (breadth first)."""
+    order, seen, queue = [], set(), [(root, "")]
     while queue:
-        m = queue.pop(0)
-        if m in order:
+        m, path = queue.pop(0)
+        if m in seen:
             continue
-        order.append(m)
-        queue += [n for f in m.model_fields.values() for n in _nested(f.annotation)]
+        seen.add(m)
+        order.append((m, path))
+        queue += [(n, f"{path}.{name}{s}".lstrip(".")) for name, f in m.model_fields.items()
+                  for n, s in _nested(f.annotation)]
     return order
 
 
@@ -99,8 +105,10 @@ def _first_paragraph(doc: str | None) -> str:
     return " ".join((doc or "").split("\n\n")[0].split())
 
 
-def model_section(model: type[BaseModel]) -> str:
-    lines = [f"### {model.__name__}", "", _first_paragraph(model.__doc__), "",
+def model_section(model: type[BaseModel], path: str) -> str:
+    title = f"`{path}`" if path else "the top level"
+    lines = [f'<a id="{model.__name__.lower()}"></a>', f"### {title} ({model.__name__})", "",
+             _first_paragraph(model.__doc__), "",
              "| field | type | default | bounds | meaning |", "|---|---|---|---|---|"]
     for name, f in model.model_fields.items():
         if (model.__name__, name) in HIDDEN:
@@ -130,7 +138,7 @@ def placement_order() -> str:
 
 def generated() -> str:
     """The generated reference: the placement order, then one table per model, then recipes."""
-    parts = [placement_order()] + [model_section(m) for m in _models(ObjectConfig)] + [recipes_section()]
+    parts = [placement_order()] + [model_section(m, path) for m, path in _models(ObjectConfig)] + [recipes_section()]
     return "\n".join(parts)
 
 

@@ -13,8 +13,8 @@ def test_the_committed_page_is_up_to_date():
 
 def test_every_field_is_described_and_documented():
     text = objects_doc.generated()
-    for model in objects_doc._models(ObjectConfig):
-        assert f"### {model.__name__}" in text
+    for model, path in objects_doc._models(ObjectConfig):
+        assert f"({model.__name__})" in text and (not path or f"### `{path}`" in text)
         for name, f in model.model_fields.items():
             if (model.__name__, name) in objects_doc.HIDDEN:
                 continue
