@@ -149,6 +149,8 @@ def run(object_name: str, strategy: str, horizon: Optional[int], backend_name: s
         "record": str(log.path),
         "pictures": images,
         "transition": choice.source,
+        # WRTs the planner could not offer: they never touch the object on the grid (precompute)
+        "skipped_wrts": [{"wrt": w, "reason": r} for w, r in {**model.skipped, **(fine.skipped if fine else {})}.items()],
     }
     if json_out:
         emit_json(payload)
@@ -208,8 +210,13 @@ def grasp(
     records = precompute_object(cfg, uncertainty)
     if uncertainty == "high":  # the variable-resolution belief's fine grid plans on the low grid's Ω
         records += precompute_object(cfg, "low")
+    fresh = [r.wrt for r in records if not r.cached]
+    if backend == "pybullet":  # the world's convex pieces, so the trial only reads them
+        from ..backends import precompute_collision
+
+        if not precompute_collision(cfg).cached:
+            fresh.append("collision hulls")
     if not json_out:
-        fresh = [r.wrt for r in records if not r.cached]
         console.print(f"precompute: {'recomputed ' + ', '.join(fresh) if fresh else 'all artifacts up to date'}")
     run(object_name, strategy, horizon, backend, uncertainty, seed, true_pose, gui, record, json_out, out,
         transition=transition, delta=delta, leaf=leaf)

@@ -71,6 +71,7 @@ class PlanningModel:
     # contacts met or not, (m, 3), (m,) -> (m,) (:class:`~rrg_cli.wrt.goal_reliability.GoalReliability`);
     # None: every pose inside the tolerances with the contacts succeeds (§3.4.2)
     goal_reliability: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    skipped: dict[str, str] = field(default_factory=dict)  # WRTs left out of planning: why (precompute)
     goal_masks: dict[str, np.ndarray] = field(default_factory=dict)
     _goal_ok: dict = field(default_factory=dict)  # per goal WRT: (table-shaped) weight of its cells
     _loglik_cache: dict = field(default_factory=dict)
