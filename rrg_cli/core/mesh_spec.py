@@ -117,6 +117,14 @@ class MeshSpec(Strict):
             raise ValueError("a recipe needs a 'kind'")
         return self
 
+    def key_dump(self) -> dict:
+        """The mesh block as cache keys read it: the fields it had before placement (file,
+        recipe, scale, up_axis, origin), plus each newer one that is not at its default, so
+        that a YAML written before them keeps its calibration and trial keys."""
+        out = self.model_dump(mode="json", include={"file", "recipe", "scale", "up_axis", "origin"})
+        out.update({k: v for k, v in self.placement_digest_fields().items() if k not in out})
+        return out
+
     def placement_digest_fields(self) -> dict:
         """The placement fields a cache key reads. The three older fields always; a newer one
         only when it differs from its default, so that a YAML written before it existed keeps

@@ -169,6 +169,12 @@ class ObjectConfig(Strict):
             raise ValueError("uncertainty needs the presets 'high' and 'low'")
         return self
 
+    def key_dump(self, exclude: set[str] = frozenset()) -> dict:
+        """The config as cache keys read it (JSON types): ``model_dump`` with the mesh block's
+        newer placement fields only when set (:meth:`MeshSpec.key_dump`)."""
+        out = self.model_dump(mode="json", exclude=set(exclude) | {"mesh"})
+        return {**out, "mesh": self.mesh.key_dump()} if "mesh" not in exclude else out
+
     @property
     def goal_wrt(self) -> WRTConfig:
         return next(w for w in self.wrts if w.kind == "goal")

@@ -29,7 +29,7 @@ def calibration_inputs(cfg: ObjectConfig, backend: str) -> dict:
     """What a calibration is of: the object, the hand, the robot and the world."""
     model = object_model(cfg)
     return {
-        "object": cfg.model_dump(mode="json", exclude={"folder", "description"}),
+        "object": cfg.key_dump(exclude={"folder", "description"}),
         "mesh": model.mesh_digest,
         "hand": model.hand_config.model_dump(mode="json", exclude={"path"}),
         "hand_points": hand_layout(model.hand),  # the goal map's simulated contacts use them

@@ -46,7 +46,7 @@ def object_inputs(object_path: str, level: str) -> dict:
     clustering = load_planner().clustering
     configs = project_root() / "configs"
     return {
-        "object": cfg.model_dump(mode="json", exclude={"folder"}),
+        "object": cfg.key_dump(exclude={"folder"}),
         "mesh": model.mesh_digest,
         "omega": {w.name: omega_location(model, w, level, clustering)[1] for w in cfg.wrts},
         "omega_fine": ({w.name: omega_location(model, w, "low", clustering)[1] for w in cfg.wrts}

@@ -164,3 +164,12 @@ def test_a_missing_part_names_the_field_and_the_range(tmp_path):
     with pytest.raises(MeshError, match=r"mesh\.axis\.cylinder.*from 0 to 0") as exc:
         placed(tmp_path, "axis: {cylinder: 3}")
     assert one_sentence(str(exc.value))
+
+
+def test_cache_keys_read_a_mesh_without_placement_fields_as_before():
+    # a YAML written before the placement fields keeps its calibration and trial keys
+    from rrg_cli.core.object_config import load_object
+
+    dump = load_object("powerdrill").key_dump(exclude={"folder"})
+    assert set(dump["mesh"]) == {"file", "recipe", "scale", "up_axis", "origin"}
+    assert "folder" not in dump and "wrts" in dump
