@@ -38,12 +38,17 @@ def bench_plan_cmd(
     object_name: str = typer.Option("powerdrill", "--object"),
     threads: int = typer.Option(None, "--threads", min=1, max=64,
                                 help="Threads valuing the root's branches (default: planner.yaml search.threads)."),
+    swept_path: str = typer.Option(None, "--swept-path",
+                                   help="deepest or sampled: the belief update's swept path (default: planner.yaml)."),
     json_out: bool = typer.Option(False, "--json"),
 ) -> None:
     """First-action planning time at H = 1, 2, 3 and one full belief update (high uncertainty)."""
+    from ..core.errors import ConfigError
     from ..experiments.bench import bench_plan
 
-    result = bench_plan(object_name, "high", threads=threads)
+    if swept_path is not None and swept_path not in ("deepest", "sampled"):
+        raise ConfigError(f"--swept-path '{swept_path}' is unknown; use 'deepest' or 'sampled'.")
+    result = bench_plan(object_name, "high", threads=threads, swept_path=swept_path)
     emit_json(result) if json_out else _show("rrg bench plan", result)
 
 

@@ -70,12 +70,12 @@ def bench_precompute(object_name: str = "powerdrill", wrt_name: str | None = Non
 
 
 def bench_plan(object_name: str = "powerdrill", level: str = "high", true_offset=(0.02, -0.01, 0.1),
-               threads: int | None = None) -> dict:
+               threads: int | None = None, swept_path: str | None = None) -> dict:
     """First-action search time at H = 1, 2, 3 from the initial belief (cold planner caches each
     time, best of three runs for H = 1, 2; :func:`planning_model` has loaded the compiled
     kernels), and one full belief update —
     swept path, contacts, transition — with a simulated observation. ``threads``: the search's
-    thread count (default: planner.yaml's)."""
+    thread count, ``swept_path`` the update's swept-path form (default: planner.yaml's each)."""
     from ..backends.geometric import GeometricBackend
     from ..wrt.belief import BeliefGrid
     from ..wrt.likelihood import observation_loglik
@@ -87,10 +87,12 @@ def bench_plan(object_name: str = "powerdrill", level: str = "high", true_offset
     params = load_planner()
     if threads is not None:
         params = params.model_copy(update={"search": params.search.model_copy(update={"threads": threads})})
+    if swept_path is not None:
+        params = params.model_copy(update={"belief": params.belief.model_copy(update={"swept_path": swept_path})})
     model = planning_model(cfg, level, params)
     belief = BeliefGrid.from_preset(cfg, level)
     out: dict = {"object": cfg.name, "cells": belief.cells, "wrts": len(cfg.wrts), "threads": params.search.threads,
-                 "cores": os.cpu_count()}
+                 "cores": os.cpu_count(), "swept_path": params.belief.swept_path}
     for h, repeats in ((1, 3), (2, 3), (3, 1)):
         seconds = []
         for _ in range(repeats):  # the best of a few runs, each from cold planner caches
