@@ -40,3 +40,7 @@ class InfeasibleError(RrgError):
 
 class ModelError(RrgError):
     """A model file (e.g. ``.pomdp``) is malformed."""
+
+
+class DriverError(RrgError):
+    """A robot driver cannot be reached, refuses rrg, breaks the wire protocol or fails mid-trial."""

@@ -24,8 +24,9 @@ from ..wrt.precompute import hand_layout, object_model
 TRANSITION_CHOICES = ("auto", "default", "calibrated")
 
 
-def calibration_inputs(cfg: ObjectConfig, backend: str) -> dict:
-    """What a calibration is of: the object, the hand, the robot and the world."""
+def calibration_inputs(cfg: ObjectConfig, backend: str, world: dict | None = None) -> dict:
+    """What a calibration is of: the object, the hand, the robot and the world (``world``: the
+    fingerprint a robot driver states in its handshake; default: ``backend``'s own)."""
     model = object_model(cfg)
     return {
         "object": cfg.model_dump(mode="json", exclude={"folder", "description"}),
@@ -34,12 +35,14 @@ def calibration_inputs(cfg: ObjectConfig, backend: str) -> dict:
         "hand_points": hand_layout(model.hand),  # the goal map's simulated contacts use them
         # not where the project lies: a clone elsewhere keeps its calibrations
         "robot": load_robot().model_dump(mode="json", exclude={"path"}),
-        "world": world_fingerprint(backend),
+        "world": world or world_fingerprint(backend),
     }
 
 
-def _location(cfg: ObjectConfig, backend: str):
-    return calibration_location(calibration_inputs(cfg, backend), f"{cfg.name}-{backend}")
+def _location(cfg: ObjectConfig, backend: str, world: dict | None = None):
+    # a driver wrapping PyBullet states PyBullet's fingerprint: the world is the same, so is its calibration
+    world = world or world_fingerprint(backend)
+    return calibration_location(calibration_inputs(cfg, backend, world), f"{cfg.name}-{world['backend']}")
 
 
 def calibration_key(cfg: ObjectConfig, backend: str) -> str | None:
@@ -97,15 +100,16 @@ class TransitionChoice:
 
 
 def resolve_transition(cfg: ObjectConfig, backend: str, mode: str = "auto",
-                       params: PlannerConfig | None = None) -> TransitionChoice:
-    """The planner's transition parameters and goal tolerances for ``cfg`` in ``backend``:
-    'calibrated' needs the artifact, 'default' ignores it, 'auto' uses it when it exists."""
+                       params: PlannerConfig | None = None, world: dict | None = None) -> TransitionChoice:
+    """The planner's transition parameters and goal tolerances for ``cfg`` in ``backend``
+    (whose world is ``world``, for a robot driver): 'calibrated' needs the artifact, 'default'
+    ignores it, 'auto' uses it when it exists."""
     if mode not in TRANSITION_CHOICES:
         raise ConfigError(f"--transition '{mode}' is unknown; use one of: {', '.join(TRANSITION_CHOICES)}.")
     params = params or load_planner()
     if mode == "default":
         return TransitionChoice(params, (1.0, 1.0, 1.0), "default")
-    path, key = _location(cfg, backend)
+    path, key = _location(cfg, backend, world)
     rec = read_calibration(path, key) if path.exists() else None
     if rec is None:
         if mode == "calibrated":

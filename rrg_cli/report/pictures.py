@@ -32,7 +32,8 @@ def belief_pictures(result, goal, out_dir: Path) -> list[Path]:
         ax.imshow(np.sqrt(img / max(img.max(), 1e-300)), origin="lower", extent=extent, cmap="hot",
                   interpolation="nearest")
         mean = np.asarray(step.mean)
-        ax.plot(*truth[:2], "c+", ms=12, mew=2, label="true pose")
+        if truth is not None:  # a robot does not know where the object truly is
+            ax.plot(*truth[:2], "c+", ms=12, mew=2, label="true pose")
         ax.plot(*mean[:2], "bx", ms=8, mew=2, label="belief mean")
         e = np.asarray(step.e)
         ax.add_patch(Rectangle((e[0] - goal.x_tol, e[1] - goal.y_tol), 2 * goal.x_tol, 2 * goal.y_tol,
@@ -41,8 +42,9 @@ def belief_pictures(result, goal, out_dir: Path) -> list[Path]:
                      f"belief after it (√p, summed over θ)  P(G)={step.p_goal:.2f}",
                      fontsize=9)
         # the true pose and the goal region may lie off a fine grid: show them all the same
-        xs = [extent[0], extent[1], truth[0], e[0] - goal.x_tol, e[0] + goal.x_tol]
-        ys = [extent[2], extent[3], truth[1], e[1] - goal.y_tol, e[1] + goal.y_tol]
+        shown = [] if truth is None else [truth]
+        xs = [extent[0], extent[1], *(t[0] for t in shown), e[0] - goal.x_tol, e[0] + goal.x_tol]
+        ys = [extent[2], extent[3], *(t[1] for t in shown), e[1] - goal.y_tol, e[1] + goal.y_tol]
         pad = 0.005
         ax.set_xlim(min(xs) - pad, max(xs) + pad)
         ax.set_ylim(min(ys) - pad, max(ys) + pad)

@@ -60,7 +60,7 @@ class TrialResult:
     object: str
     strategy: str
     seed: int
-    true_pose: list
+    true_pose: list | None
     success: bool
     declared_success: bool
     outcome: str
@@ -118,7 +118,9 @@ def run_trial(
     keep_beliefs: bool = False,
     fine_model: PlanningModel | None = None,
 ) -> TrialResult:
-    """One grasp attempt of ``cfg`` from its ``level`` initial belief, the object truly at ``true_pose``.
+    """One grasp attempt of ``cfg`` from its ``level`` initial belief, the object truly at ``true_pose``
+    (None: where the world put it — a robot's — and the result's ``true_pose`` is what the
+    backend then reports, None when it cannot know).
 
     ``on_step(record, belief)`` is called after every executed WRT with its record and the
     updated belief (the one the next decision reads), so diagnostics see the belief without
@@ -142,7 +144,9 @@ def run_trial(
     readings: list[Reading] = []  # since the last reorientation, for re-filtering on a fine grid
     restart: BeliefGrid | None = None  # the belief right after the last reorientation
     goal = cfg.goal_wrt
-    backend.reset(np.asarray(true_pose, float))
+    backend.reset(None if true_pose is None else np.asarray(true_pose, float))
+    if true_pose is None:  # a robot's trial: the driver places the object; a simulator driver says where
+        true_pose = backend.true_pose()
     steps: list[StepRecord] = []
     declared = False
     outcome: GraspOutcome | None = None
@@ -267,7 +271,8 @@ def run_trial(
         except InfeasibleError as exc:
             outcome = GraspOutcome(False, "infeasible", details={"reason": str(exc)})
     return TrialResult(
-        object=cfg.name, strategy=strategy, seed=int(seed), true_pose=[float(v) for v in true_pose],
+        object=cfg.name, strategy=strategy, seed=int(seed),
+        true_pose=None if true_pose is None else [float(v) for v in true_pose],
         success=bool(outcome.success), declared_success=declared, outcome=outcome.outcome,
         actions=len(steps), steps=steps, seconds=time.perf_counter() - t_start,
         grid={"centre": belief.centre.tolist(), "spacing": belief.spacing.tolist(), "shape": list(belief.shape)},
@@ -279,8 +284,9 @@ def _picture_frame(belief, backend) -> dict:
     """The belief's grid and, if the world can tell, the object's pose now (a pushed object
     is no longer where the trial put it)."""
     truth = getattr(backend, "true_pose", None)
+    now = None if truth is None else truth()  # a robot's backend answers None
     return {"centre": belief.centre.tolist(), "spacing": belief.spacing.tolist(), "shape": list(belief.shape),
-            "true_pose": None if truth is None else [float(v) for v in truth()]}
+            "true_pose": None if now is None else [float(v) for v in now]}
 
 
 def sample_true_pose(cfg: ObjectConfig, level: str, seed: int) -> np.ndarray:
