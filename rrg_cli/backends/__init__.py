@@ -1,5 +1,6 @@
 """Where actions run (DESIGN.md §4.5): PyBullet (the default world), geometric (fast, no
-physics) and, later, a real robot driver. All satisfy ``core.backend.Backend``."""
+physics) and a robot driver over the wire protocol of docs/robot-protocol.md. All satisfy
+``core.backend.Backend``."""
 
 from __future__ import annotations
 
@@ -28,12 +29,30 @@ def world_fingerprint(name: str) -> dict:
     return {"backend": name}
 
 
-def make_backend(name: str, cfg: ObjectConfig, seed: int, gui: bool = False, record: Path | None = None):
+def check_connect(name: str, connect: str | None) -> None:
+    """--connect goes with --backend robot and only with it (checked before any work is done)."""
+    if connect is not None and name != "robot":
+        raise RrgError("--connect is the address of a robot driver and needs --backend robot; "
+                       "drop --connect or add --backend robot.")
+    if connect is None and name == "robot":
+        raise RrgError("--backend robot needs the driver's address: add --connect HOST:PORT or --connect unix:PATH "
+                       "(e.g. where 'rrg driver serve' listens).")
+    if connect is not None:
+        from .robot import parse_address
+
+        parse_address(connect)
+
+
+def make_backend(name: str, cfg: ObjectConfig, seed: int, gui: bool = False, record: Path | None = None,
+                 connect: str | None = None, level: str = "high"):
     """The backend called ``name`` for object ``cfg``, its noise seeded with ``seed``.
 
     ``gui`` and ``record`` (a GIF path) only apply to PyBullet; pybullet is imported only here,
-    when asked for, so the other backends work without it.
+    when asked for, so the other backends work without it. ``connect`` (HOST:PORT or
+    unix:PATH) is the robot driver's address, needed by the robot backend and by it only; it
+    passes ``seed`` and ``level`` on to the driver, which draws its own noise.
     """
+    check_connect(name, connect)
     if name == "pybullet":
         from .pybullet import PyBulletBackend
 
@@ -45,8 +64,9 @@ def make_backend(name: str, cfg: ObjectConfig, seed: int, gui: bool = False, rec
 
         return GeometricBackend(cfg, seed)
     if name == "robot":
-        raise RrgError(
-            "the robot backend needs a driver protocol that rrg does not implement yet; "
-            "use --backend pybullet or --backend geometric."
-        )
+        if gui or record is not None:
+            raise RrgError("--gui and --record need the PyBullet world; drop them (a simulator driver shows its own).")
+        from .robot import RobotBackend, parse_address
+
+        return RobotBackend(cfg, parse_address(connect), seed=seed, level=level)
     raise RrgError(f"unknown backend '{name}'; use one of: {', '.join(BACKENDS)}.")
