@@ -9,9 +9,11 @@ from typing import Optional
 
 import typer
 
-from ..core.errors import ConfigError, RrgError
+from ..core.errors import ConfigError, DriverError, RrgError
 from .output import console, emit_json
 
+CONNECT_HELP = ("With --backend robot: the driver's address, HOST:PORT or unix:PATH "
+                "(docs/robot-protocol.md; e.g. where 'rrg driver serve' listens).")
 STEP_KEYS = ("wrt", "contacts", "entropy", "p_goal", "plan_seconds", "execute_seconds", "update_seconds")
 
 
@@ -54,11 +56,30 @@ def _finish_backend(backend) -> str | None:
     return None
 
 
+def _models(cfg, uncertainty: str, choice):
+    """The planning model of ``cfg`` and, for the variable-resolution belief at high uncertainty,
+    the one on the low-uncertainty grid's Ω it plans on once the belief is fine."""
+    from ..wrt.planner import planning_model
+
+    model = planning_model(cfg, uncertainty, choice.params, goal=choice.goal_of(cfg),
+                           transitions=choice.transitions)
+    fine = (planning_model(cfg, "low", choice.params, goal=choice.goal_of(cfg), coarse=model,
+                           transitions=choice.transitions)
+            if uncertainty == "high" and choice.params.resolution.enabled else None)
+    return model, fine
+
+
+def _link_summary(backend) -> dict:
+    """Who answered a robot trial and what talking to it cost."""
+    return {"address": str(backend.address), "driver": backend.hello.get("driver"), "world": backend.world,
+            "simulator": backend.simulator, **backend.link.stats.summary()}
+
+
 def run(object_name: str, strategy: str, horizon: Optional[int], backend_name: str, uncertainty: str,
         seed: int, true_pose: Optional[str], gui: bool, record: Optional[Path], json_out: bool,
         out: Optional[Path], pictures: bool = True, transition: str = "auto", delta: Optional[float] = None,
-        leaf: Optional[str] = None) -> dict:
-    from ..backends import make_backend
+        leaf: Optional[str] = None, connect: Optional[str] = None) -> dict:
+    from ..backends import check_connect, make_backend
     from ..core.object_config import load_object
     from ..core.planner_config import load_planner
     from ..experiments.calibrate import resolve_transition
@@ -66,7 +87,7 @@ def run(object_name: str, strategy: str, horizon: Optional[int], backend_name: s
     from ..robot.reach import check_true_pose
     from ..store.run_record import RunRecord, new_run_folder, refuse_existing
     from ..wrt.loop import run_trial, sample_true_pose
-    from ..wrt.planner import STRATEGIES, default_robot, planning_model, with_search
+    from ..wrt.planner import STRATEGIES, default_robot, with_search
 
     if strategy not in STRATEGIES:
         raise ConfigError(f"--strategy '{strategy}' is unknown; use one of: {', '.join(STRATEGIES)}.")
@@ -76,26 +97,32 @@ def run(object_name: str, strategy: str, horizon: Optional[int], backend_name: s
         raise ConfigError(f"--delta {delta:g} is outside (0, 1): success is declared when P(G) > 1 − δ; e.g. --delta 0.1.")
     if leaf is not None and leaf not in ("success", "entropy"):
         raise ConfigError(f"--leaf '{leaf}' is unknown; use 'success' or 'entropy'.")
+    check_connect(backend_name, connect)
     if out is not None:  # refused before any work; created (exclusively) just before the trial
         refuse_existing(out)
     _check_gif_path(record)
     cfg = load_object(object_name)
+    on_robot = backend_name == "robot"
     pose = _parse_pose(true_pose)
-    if pose is None:
-        pose = sample_true_pose(cfg, uncertainty, seed)
-    else:
+    if pose is not None:
         check_true_pose(default_robot(), pose)
+    elif not on_robot:  # a robot's object lies where it lies: the driver places it, or knows nothing
+        pose = sample_true_pose(cfg, uncertainty, seed)
     params = load_planner()
     if delta is not None:
         params = with_search(params, delta=delta)
-    choice = resolve_transition(cfg, backend_name, transition, params)
-    model = planning_model(cfg, uncertainty, choice.params, goal=choice.goal_of(cfg),
-                           transitions=choice.transitions)
-    # the variable-resolution belief plans on the low-uncertainty grid's Ω once it is fine
-    fine = (planning_model(cfg, "low", choice.params, goal=choice.goal_of(cfg), coarse=model,
-                           transitions=choice.transitions)
-            if uncertainty == "high" and choice.params.resolution.enabled else None)
-    backend = make_backend(backend_name, cfg, seed=seed, gui=gui, record=record)
+    # a driver is asked first: its handshake names the world whose calibration the planner reads
+    backend = (make_backend(backend_name, cfg, seed=seed, gui=gui, record=record, connect=connect, level=uncertainty)
+               if on_robot else None)
+    try:
+        choice = resolve_transition(cfg, backend_name, transition, params,
+                                    world=backend.world if on_robot else None)
+        model, fine = _models(cfg, uncertainty, choice)
+    except BaseException:
+        _finish_backend(backend)
+        raise
+    if backend is None:
+        backend = make_backend(backend_name, cfg, seed=seed, gui=gui, record=record)
     try:
         if out is None:
             out = new_run_folder(Path("runs"), f"{cfg.name}-{strategy}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}")
@@ -105,12 +132,16 @@ def run(object_name: str, strategy: str, horizon: Optional[int], backend_name: s
         raise
     out_dir = log.folder
     if not json_out:
+        where = "placed by the driver" if pose is None else f"true pose ({pose[0]:+.3f}, {pose[1]:+.3f}, {pose[2]:+.3f})"
         console.print(f"[bold]{cfg.name}[/]: {strategy} on {backend_name}, {uncertainty} uncertainty, seed {seed}, "
-                      f"true pose ({pose[0]:+.3f}, {pose[1]:+.3f}, {pose[2]:+.3f}); record {log.path}")
+                      f"{where}; record {log.path}")
         console.print(f"transition model: {choice.source}")
         console.print(f"{'step':>4} {'WRT':<16} {'contacts':>8} {'entropy':>8} {'P(G)':>6} {'plan s':>7} {'exec s':>7} {'update s':>8}")
 
+    finished = []
+
     def on_step(s, *_):  # the loop passes the step and the belief after it
+        finished.append(s.index)
         log.append({"type": "step", **{k: v for k, v in asdict(s).items() if k not in ("belief_xy", "picture")}})
         if not json_out:
             console.print(f"{s.index:>4} {s.wrt:<16} {s.contacts:>8} {s.entropy:>8.2f} {s.p_goal:>6.2f} "
@@ -119,12 +150,19 @@ def run(object_name: str, strategy: str, horizon: Optional[int], backend_name: s
     try:
         result = run_trial(cfg, model, strategy, backend, pose, seed, uncertainty, horizon, leaf, on_step,
                            keep_beliefs=pictures, fine_model=fine)
-    except BaseException:
+    except BaseException as exc:
         _finish_backend(backend)  # the record keeps the finished steps and, lacking an outcome, says it was cut short
         log.close()
+        if isinstance(exc, DriverError):
+            raise DriverError(f"{str(exc).rstrip('.')}; the record {log.path} keeps the trial's "
+                              f"{len(finished)} finished step(s).") from None
         raise
+    # a simulator judges the grasp on the object's true pose; a robot's driver judges what it felt
+    source = "driver" if on_robot else "simulator"
+    link = _link_summary(backend) if on_robot else None
     summary = result.summary()
-    log.append({"type": "outcome", **{k: v for k, v in summary.items() if k != "steps"}})
+    log.append({"type": "outcome", **{k: v for k, v in summary.items() if k != "steps"}, "success_source": source,
+                "driver": link})
     log.close()
     gif_failure = _finish_backend(backend)
     try:
@@ -139,8 +177,9 @@ def run(object_name: str, strategy: str, horizon: Optional[int], backend_name: s
         "object": cfg.name,
         "strategy": strategy,
         "seed": seed,
-        "true_pose": [float(v) for v in pose],
+        "true_pose": result.true_pose,  # a robot driver's trial: what the driver reported (null: unknown)
         "success": result.success,
+        "success_source": source,
         "declared_success": result.declared_success,
         "outcome": result.outcome,
         "actions": result.actions,
@@ -149,6 +188,7 @@ def run(object_name: str, strategy: str, horizon: Optional[int], backend_name: s
         "record": str(log.path),
         "pictures": images,
         "transition": choice.source,
+        "driver": link,
     }
     if json_out:
         emit_json(payload)
@@ -174,11 +214,12 @@ def execute(
                                    help="default, calibrated, or auto (calibrated when 'rrg calibrate' has run)."),
     delta: Optional[float] = typer.Option(None, "--delta", help="Declare success when P(G) > 1 − δ; 0 < δ < 1 (default: configs/planner.yaml, 0.1)."),
     leaf: Optional[str] = typer.Option(None, "--leaf", help="rrg-info's leaf value: success or entropy (default: configs/planner.yaml)."),
+    connect: Optional[str] = typer.Option(None, "--connect", help=CONNECT_HELP),
     json_out: bool = typer.Option(False, "--json"),
 ) -> None:
     """Run the on-line loop once: belief → plan → execute → observe → update, then lift."""
     run(object_name, strategy, horizon, backend, uncertainty, seed, true_pose, gui, record, json_out, out,
-        transition=transition, delta=delta, leaf=leaf)
+        transition=transition, delta=delta, leaf=leaf, connect=connect)
 
 
 def grasp(
@@ -195,13 +236,16 @@ def grasp(
     transition: str = typer.Option("auto", "--transition", help="default, calibrated or auto."),
     delta: Optional[float] = typer.Option(None, "--delta", help="Declare success when P(G) > 1 − δ; 0 < δ < 1 (default: configs/planner.yaml, 0.1)."),
     leaf: Optional[str] = typer.Option(None, "--leaf", help="rrg-info's leaf value: success or entropy (default: configs/planner.yaml)."),
+    connect: Optional[str] = typer.Option(None, "--connect", help=CONNECT_HELP),
     json_out: bool = typer.Option(False, "--json"),
 ) -> None:
     """Precompute whatever is stale, then grasp (rrg-info, H = 2, PyBullet, high uncertainty, seed 0)."""
+    from ..backends import check_connect
     from ..core.object_config import load_object
     from ..store.run_record import refuse_existing
     from ..wrt.precompute import precompute_object
 
+    check_connect(backend, connect)
     if out is not None:
         refuse_existing(out)
     cfg = load_object(object_name)
@@ -212,7 +256,7 @@ def grasp(
         fresh = [r.wrt for r in records if not r.cached]
         console.print(f"precompute: {'recomputed ' + ', '.join(fresh) if fresh else 'all artifacts up to date'}")
     run(object_name, strategy, horizon, backend, uncertainty, seed, true_pose, gui, record, json_out, out,
-        transition=transition, delta=delta, leaf=leaf)
+        transition=transition, delta=delta, leaf=leaf, connect=connect)
 
 
 def register(app: typer.Typer) -> None:
