@@ -31,8 +31,9 @@ class GraspOutcome:
 
 
 class Backend(Protocol):
-    def reset(self, true_pose: np.ndarray) -> None:
-        """Place the object at ``true_pose`` (simulators) and the arm at home."""
+    def reset(self, true_pose: np.ndarray | None) -> None:
+        """Place the object at ``true_pose`` (simulators) and the arm at home. None: a robot's
+        trial, the object lies where it lies."""
 
     def execute(self, wrt: WRTConfig, e: np.ndarray) -> Observation:
         """Run τ(e) with guarded moves, close the fingers, report what the sensors felt (world frame).
@@ -42,8 +43,8 @@ class Backend(Protocol):
         """Grasp with goal WRT ``wrt`` at ``e`` (re-running it if the hand is elsewhere), lift
         10 cm and judge the grasp against ``goal``."""
 
-    def true_pose(self) -> np.ndarray:
-        """The object's actual pose (simulators only)."""
+    def true_pose(self) -> np.ndarray | None:
+        """The object's actual pose (simulators only: a robot's backend answers None)."""
 
 
 def within_goal_tolerance(goal: GoalConfig, rel: np.ndarray) -> np.ndarray:

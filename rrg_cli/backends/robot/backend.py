@@ -10,6 +10,8 @@ driver reports after the lift, and a true pose is known only if the driver is a 
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from ...core.backend import GraspOutcome
@@ -101,7 +103,10 @@ class RobotBackend:
         msg = self._ask("execute", {"step": self._step, **self._motion(wrt, e, strict=True)},
                         f"WRT '{wrt.name}', step {self._step}")
         self._track(msg)
-        return observation_from(msg["observation"], self.sensors, self.n_fingers)
+        t0 = time.perf_counter()
+        obs = observation_from(msg["observation"], self.sensors, self.n_fingers)
+        self.link.stats.codec += time.perf_counter() - t0  # turning fields into arrays is the protocol's cost too
+        return obs
 
     def lift_and_check(self, wrt: WRTConfig, e, goal: GoalConfig) -> GraspOutcome:
         """The driver grasps with ``wrt`` at ``e`` (running it again if the hand is elsewhere),

@@ -31,23 +31,25 @@ class LinkClosed(DriverError):
 @dataclass
 class LinkStats:
     """Where a session's time went: ``roundtrip`` is request sent → reply read; ``busy`` the
-    part the driver says it spent working (its replies' ``busy_seconds``); the rest is the
-    protocol's overhead (sockets and JSON on both sides)."""
+    part the driver says it spent working (its replies' ``busy_seconds``); ``codec`` rrg's
+    encoding and checking of the messages. The protocol's overhead is roundtrip − busy +
+    codec: sockets and JSON on both sides."""
 
     messages: int = 0
     bytes_sent: int = 0
     bytes_received: int = 0
     roundtrip: float = 0.0
     busy: float = 0.0
+    codec: float = 0.0
     reconnects: int = 0
 
     @property
     def overhead(self) -> float:
-        return max(self.roundtrip - self.busy, 0.0)
+        return max(self.roundtrip - self.busy, 0.0) + self.codec
 
     def summary(self) -> dict:
         return {"messages": self.messages, "bytes_sent": self.bytes_sent, "bytes_received": self.bytes_received,
-                "roundtrip_seconds": self.roundtrip, "driver_busy_seconds": self.busy,
+                "roundtrip_seconds": self.roundtrip, "driver_busy_seconds": self.busy, "codec_seconds": self.codec,
                 "overhead_seconds": self.overhead, "reconnects": self.reconnects}
 
 
@@ -113,13 +115,18 @@ class Link:
     def send(self, kind: str, body: dict, context: str = "") -> dict:
         """The request on the open connection, without reconnecting (the handshake uses it)."""
         what = f"'{kind}'" + (f" ({context})" if context else "")
-        rid, raw = self.exchange(encode({"id": self._next_id, "type": kind, **body}), kind, what)
+        t0 = time.perf_counter()
+        line = encode({"id": self._next_id, "type": kind, **body})
+        self.stats.codec += time.perf_counter() - t0
+        rid, raw = self.exchange(line, kind, what)
+        t1 = time.perf_counter()
         try:
             msg = check_reply(kind, rid, decode(raw, kind))
         except Violation as v:
             self.close()  # a peer that broke the protocol once cannot be trusted with the next line
             raise DriverError(f"the robot driver at {self.address} broke {PROTOCOL} in its reply to {what}: "
                               f"{v.rule}; fix the driver ('rrg driver check {self.address}' tests every rule).") from None
+        self.stats.codec += time.perf_counter() - t1
         busy = msg.get("busy_seconds")
         if isinstance(busy, (int, float)) and not isinstance(busy, bool) and busy >= 0:
             self.stats.busy += float(busy)

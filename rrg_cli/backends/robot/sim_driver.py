@@ -8,8 +8,9 @@ derives the very same path (the same IK, deterministically), so that a trial ove
 protocol is the in-process trial, action for action.
 
 Each ``reset`` builds a fresh simulator, seeded as ``make_backend(sim, cfg, seed)`` seeds
-it, and places the object as ``rrg execute`` would: the driver's own ``--true-pose`` or
-``--seed``, else what the reset asks for (rrg's ``--true-pose`` and ``--seed``).
+it, and places the object as ``rrg execute`` would. The driver's own ``--true-pose`` or
+``--seed`` win over what the reset asks for (rrg's ``--true-pose`` and ``--seed``): a driver
+started for one seed serves that seed's trial whatever the client says.
 """
 
 from __future__ import annotations
@@ -59,9 +60,12 @@ class SimulatorDriver:
                                              f"start it with --object {req['object']}")
         seed = self.fixed_seed if self.fixed_seed is not None else (req["seed"] if req["seed"] is not None else 0)
         level = self.fixed_level or req["uncertainty"] or "high"
-        pose = self.fixed_pose
-        if pose is None:
-            pose = np.asarray(req["true_pose"], float) if req["true_pose"] is not None else sample_true_pose(self.cfg, level, seed)
+        if self.fixed_pose is not None:
+            pose = self.fixed_pose
+        elif req["true_pose"] is not None and self.fixed_seed is None:
+            pose = np.asarray(req["true_pose"], float)
+        else:
+            pose = sample_true_pose(self.cfg, level, seed)
         self.close()
         self.world = make_backend(self.sim, self.cfg, seed=seed)
         self.world.reset(pose)
