@@ -101,7 +101,7 @@ def check(
     bad = result["failed"]
     if bad is not None:
         raise DriverError(f"the driver at {where} does not follow {result['protocol']}: message '{bad['message']}' "
-                          f"breaks the rule '{bad['rule']}' ({bad['detail']}); fix the driver and check again.")
+                          f"breaks the rule \"{bad['rule']}\" ({bad['detail']}); fix the driver and check again.")
     if not json_out:
         console.print(f"[green]the driver at {where} follows {result['protocol']}[/] ({len(findings)} rules kept)")
 

@@ -152,12 +152,16 @@ def start_subprocess(args: list[str], env: dict | None = None) -> tuple[subproce
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("kind", choices=sorted(KINDS))
+    ap.add_argument("kind", choices=sorted([*KINDS, "not-json"]))
     ap.add_argument("--object", required=True)
     ap.add_argument("--sim", default="geometric")
     args = ap.parse_args()
     from rrg_cli.core.object_config import load_object
 
+    if args.kind == "not-json":
+        print(json.dumps({"listening": garbage_after_hello(SimulatorDriver(args.sim, load_object(args.object)))}),
+              flush=True)
+        threading.Event().wait()  # the server runs in its thread until the process is stopped
     handler = KINDS[args.kind](args.sim, load_object(args.object))
     sock, real = listen(Address(host="127.0.0.1", port=0))
     print(json.dumps({"listening": str(real)}), flush=True)

@@ -41,13 +41,15 @@ def test_the_reference_driver_process_conforms_over_a_unix_socket(robot_box, dri
 @pytest.mark.parametrize("make, message, rule", [
     (lambda cfg: in_thread(WrongVersion("geometric", cfg)), "hello", "protocol is 'rrg-robot/1'"),
     (lambda cfg: in_thread(MissingField("geometric", cfg)), "execute", "the reply's fields and types"),
-    (lambda cfg: in_thread(LateHello("geometric", cfg)), "hello", "a reply within 0.5 s"),
+    (lambda cfg: in_thread(LateHello("geometric", cfg)), "hello", "a reply within 0.5 s"),  # it sleeps 3 s
     (lambda cfg: garbage_after_hello(SimulatorDriver("geometric", cfg)), "execute", "one JSON object per line"),
     (lambda cfg: in_thread(Forgetful("geometric", cfg)), "hello", "a trial outlives its connection"),
 ])
 def test_a_driver_breaking_a_rule_fails_naming_the_message_and_the_rule(robot_box, capsys, make, message, rule):
     address = make(load_object(robot_box))
-    code, result, err = check(address, robot_box, capsys, "--timeout", "0.5")
+    # a short timeout only where lateness is the rule under test: a loaded machine must not fail the others
+    more = ["--timeout", "0.5"] if "within" in rule else []
+    code, result, err = check(address, robot_box, capsys, *more)
     assert code != 0 and not result["conforms"]
     assert result["failed"]["message"] == message and result["failed"]["rule"].startswith(rule)
-    assert f"message '{message}' breaks the rule '{rule}" in err and len(err.strip().splitlines()) == 1
+    assert f"message '{message}' breaks the rule \"{rule}" in err and len(err.strip().splitlines()) == 1
