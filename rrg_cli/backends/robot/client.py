@@ -83,7 +83,11 @@ class Link:
                                       f"(e.g. 'rrg driver serve --sim pybullet --listen {self.address}') or fix --connect.") from None
                 time.sleep(r.wait)
         self._buffer = b""
-        self.on_connect(self)
+        try:
+            self.on_connect(self)
+        except BaseException:  # a refused handshake leaves no connection open
+            self.close()
+            raise
 
     def close(self) -> None:
         if self._sock is not None:
