@@ -35,8 +35,8 @@ def check_connect(name: str, connect: str | None) -> None:
         raise RrgError("--connect is the address of a robot driver and needs --backend robot; "
                        "drop --connect or add --backend robot.")
     if connect is None and name == "robot":
-        raise RrgError("--backend robot needs the driver's address: add --connect HOST:PORT or --connect unix:PATH "
-                       "(e.g. where 'rrg driver serve' listens).")
+        raise RrgError("the robot backend needs its driver's address; add --connect HOST:PORT or --connect unix:PATH "
+                       "(where 'rrg driver serve' or the lab's driver listens).")
     if connect is not None:
         from .robot import parse_address
 

@@ -141,7 +141,7 @@ def test_reorient_turns_a_held_object_about_its_com(box_cfg):
 
 def test_make_backend_names(box_cfg):
     assert isinstance(make_backend("geometric", box_cfg, 0), GeometricBackend)
-    with pytest.raises(RrgError, match="--backend robot needs the driver.s address"):
+    with pytest.raises(RrgError, match="the robot backend needs its driver.s address"):
         make_backend("robot", box_cfg, 0)
     with pytest.raises(RrgError, match="unknown backend 'bogus'"):
         make_backend("bogus", box_cfg, 0)

@@ -75,7 +75,7 @@ class RobotBackend:
                               f"{self.hash[:12]} (configs/robot.yaml and configs/hand.yaml); use the same configs on both sides.")
         if msg["sensors"] != self.sensors or msg["fingers"] != self.n_fingers:
             theirs = set(msg["sensors"]) ^ set(self.sensors)
-            diff = f"e.g. '{sorted(theirs)[0]}'" if theirs else "in another order"
+            diff = f"such as '{sorted(theirs)[0]}'" if theirs else "in another order"
             raise DriverError(f"{where} reports a hand with {msg['fingers']} fingers and other sensors than "
                               f"configs/hand.yaml ({diff}); list the hand's sensors in the order of configs/hand.yaml.")
         if self._trial is not None and msg["trial"] != self._trial:

@@ -80,7 +80,7 @@ class Link:
             except OSError as exc:
                 if attempt == r.attempts:
                     raise DriverError(f"no robot driver answers at {self.address} ({exc.strerror or exc}); start one "
-                                      f"(e.g. 'rrg driver serve --sim pybullet --listen {self.address}') or fix --connect.") from None
+                                      f"(such as 'rrg driver serve --sim pybullet --listen {self.address}') or fix --connect.") from None
                 time.sleep(r.wait)
         self._buffer = b""
         try:

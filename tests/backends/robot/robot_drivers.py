@@ -81,6 +81,16 @@ KINDS = {"good": SimulatorDriver, "wrong-version": WrongVersion, "other-config":
          "forgetful": Forgetful, "killer": Killer}
 
 
+def one_sentence(err: str) -> str:
+    """The one ``error:`` line of stderr, checked as the project's rule wants it: one sentence,
+    the fix after '; ', no traceback. -> the sentence."""
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in err, err
+    body = lines[0][len("error: "):]
+    assert body.endswith(".") and ". " not in body and "; " in body, body
+    return body
+
+
 def in_thread(handler) -> str:
     """Serve ``handler`` on a free TCP port from a daemon thread. -> its address."""
     sock, real = listen(Address(host="127.0.0.1", port=0))

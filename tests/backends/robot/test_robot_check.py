@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from robot_drivers import Forgetful, LateHello, MissingField, WrongVersion, garbage_after_hello, in_thread
+from robot_drivers import Forgetful, LateHello, MissingField, WrongVersion, garbage_after_hello, in_thread, one_sentence
 from rrg_cli.backends.robot.sim_driver import SimulatorDriver
 from rrg_cli.cli.app import main
 from rrg_cli.core.object_config import load_object
@@ -52,4 +52,4 @@ def test_a_driver_breaking_a_rule_fails_naming_the_message_and_the_rule(robot_bo
     code, result, err = check(address, robot_box, capsys, *more)
     assert code != 0 and not result["conforms"]
     assert result["failed"]["message"] == message and result["failed"]["rule"].startswith(rule)
-    assert f"message '{message}' breaks the rule \"{rule}" in err and len(err.strip().splitlines()) == 1
+    assert f"message '{message}' breaks the rule \"{rule}" in one_sentence(err)

@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from robot_drivers import one_sentence
 from rrg_cli.cli.app import main
 from rrg_cli.store.run_record import read_record
 
@@ -75,9 +76,8 @@ def test_a_driver_killed_mid_wrt_ends_the_trial_in_one_sentence_and_keeps_the_re
                              "--out", str(tmp_path / "r"), "--json"], capsys)
     assert code != 0 and stdout == ""
     assert driver_process.procs[0].wait(timeout=30) == -9  # it really was SIGKILLed
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in err
-    assert "went away while answering 'execute' (WRT 'goal', step 2)" in lines[0]
-    assert "keeps the trial's 1 finished step(s)" in lines[0]
+    sentence = one_sentence(err)
+    assert "went away while answering 'execute' (WRT 'goal', step 2)" in sentence
+    assert "keeps the trial's 1 finished step(s)" in sentence
     record = read_record(tmp_path / "r" / "run.jsonl")
     assert record.interrupted and len(record.steps) == 1
