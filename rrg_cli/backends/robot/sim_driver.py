@@ -81,6 +81,7 @@ class SimulatorDriver:
         return {"observation": observation_fields(obs), "true_pose": pose_or_none(world.true_pose())}
 
     def lift(self, req: dict) -> dict:
+        # the simulators lift by their own LIFT, the 0.10 m rrg sends as "height"
         world = self._world()
         out = world.lift_and_check(wrt_from(req["wrt"]), np.asarray(req["estimate"], float), goal_from(req["goal"]))
         return {"outcome": outcome_fields(out), "true_pose": pose_or_none(world.true_pose())}
