@@ -89,7 +89,7 @@ def check(
     cfg = load_object(object_name)
     link = load_link()
     if timeout is not None:
-        link = link.model_copy(update={"timeouts": link.timeouts.scaled_to(timeout)})
+        link = link.model_copy(update={"timeouts": link.timeouts.uniform(timeout)})
     findings = check_driver(where, cfg, link)
     result = {"address": str(where), **report(findings)}
     if json_out:

@@ -22,7 +22,7 @@ class LinkTimeouts(Strict):
     def of(self, message: str) -> float:
         return float(getattr(self, message))
 
-    def scaled_to(self, seconds: float) -> "LinkTimeouts":
+    def uniform(self, seconds: float) -> "LinkTimeouts":
         """Every timeout set to ``seconds`` (``rrg driver check --timeout``)."""
         return LinkTimeouts(**{k: seconds for k in LinkTimeouts.model_fields})
 

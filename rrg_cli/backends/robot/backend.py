@@ -37,9 +37,9 @@ class RobotBackend:
     """
 
     def __init__(self, cfg: ObjectConfig, address: Address, seed: int = 0, level: str = "high",
-                 link: LinkConfig | None = None, robot: Robot | None = None):
+                 link: LinkConfig | None = None):
         self.cfg, self.address, self.seed, self.level = cfg, address, int(seed), level
-        self.robot = robot or Robot.load()
+        self.robot = Robot.load()
         self.sensors = list(self.robot.hand.sensor_names)
         self.n_fingers = self.robot.hand.n_fingers
         self.hash = config_hash()

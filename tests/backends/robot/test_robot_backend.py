@@ -31,7 +31,7 @@ def backend(cfg, address, link=QUICK, seed=0):
 def test_a_trial_through_the_backend_is_the_in_process_trial(cfg):
     model = planning_model(cfg, "high")
     truth = np.array([0.02, -0.01, 0.1])
-    link = QUICK.model_copy(update={"timeouts": QUICK.timeouts.scaled_to(60)})
+    link = QUICK.model_copy(update={"timeouts": QUICK.timeouts.uniform(60)})
     robot = backend(cfg, in_thread(SimulatorDriver("geometric", cfg)), link, seed=4)
     a = run_trial(cfg, model, "rrg-goal", robot, truth, seed=4)
     b = run_trial(cfg, model, "rrg-goal", GeometricBackend(cfg, 4), truth, seed=4)
@@ -72,7 +72,7 @@ def test_a_reply_that_is_not_json_is_a_broken_protocol(cfg):
 
 
 def test_a_reply_missing_a_field_names_it(cfg):
-    link = QUICK.model_copy(update={"timeouts": QUICK.timeouts.scaled_to(60)})
+    link = QUICK.model_copy(update={"timeouts": QUICK.timeouts.uniform(60)})
     robot = backend(cfg, in_thread(MissingField("geometric", cfg)), link)
     robot.reset(np.zeros(3))
     with pytest.raises(DriverError, match=r"field 'observation' field 'reached_end' is missing"):
@@ -80,7 +80,7 @@ def test_a_reply_missing_a_field_names_it(cfg):
 
 
 def test_a_connection_dropped_between_wrts_is_made_again(cfg):
-    link = QUICK.model_copy(update={"timeouts": QUICK.timeouts.scaled_to(60)})
+    link = QUICK.model_copy(update={"timeouts": QUICK.timeouts.uniform(60)})
     address, hung_up = hangs_up_after_execute(SimulatorDriver("geometric", cfg))
     robot = backend(cfg, address, link)
     robot.reset(np.zeros(3))
@@ -93,7 +93,7 @@ def test_a_connection_dropped_between_wrts_is_made_again(cfg):
 
 
 def test_a_driver_that_lost_the_trial_on_reconnecting_is_refused(cfg):
-    link = QUICK.model_copy(update={"timeouts": QUICK.timeouts.scaled_to(60)})
+    link = QUICK.model_copy(update={"timeouts": QUICK.timeouts.uniform(60)})
     robot = backend(cfg, in_thread(Forgetful("geometric", cfg)), link)
     robot.reset(np.zeros(3))
     robot.link.close()
