@@ -77,7 +77,9 @@ Check = Callable[[Any], "str | None"]
 
 
 def _is_num(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    # type(), not isinstance(): a bool is an int to isinstance; and this runs on every swept number
+    t = type(v)
+    return (t is float or t is int) and math.isfinite(v)
 
 
 def number(v):
@@ -110,9 +112,19 @@ def optional(check: Check) -> Check:
 
 def vector(n: int) -> Check:
     def check(v):
-        ok = isinstance(v, list) and len(v) == n and all(_is_num(x) for x in v)
+        ok = type(v) is list and len(v) == n and all(map(_is_num, v))
         return None if ok else f"must be a list of {n} numbers"
     return check
+
+
+def points(v):
+    """A list of [x, y, z] (the swept path: thousands, so checked in one pass)."""
+    if type(v) is not list:
+        return "must be a list of points [x, y, z]"
+    if all(type(p) is list and len(p) == 3 and all(map(_is_num, p)) for p in v):
+        return None
+    bad = next(i for i, p in enumerate(v) if vector(3)(p) is not None)
+    return f"item {bad} must be a list of 3 numbers"
 
 
 def matrix(rows: int, cols: int) -> Check:
@@ -155,7 +167,7 @@ FINGER = fields({"angle": number, "on_object": boolean})
 OBSERVATION = fields({
     "stop_pose": matrix(4, 4),
     "contacts": list_of(CONTACT, "contacts"),
-    "swept": list_of(vector(3), "points [x, y, z]"),
+    "swept": points,
     "swept_stage": list_of(integer, "integers"),
     "fingers": list_of(FINGER, "finger states"),
     "reached_end": boolean,

@@ -21,6 +21,8 @@ def plain(obj):
     if isinstance(obj, (list, tuple)):
         return [plain(v) for v in obj]
     if isinstance(obj, np.ndarray):
+        if obj.dtype.kind == "f" and np.isfinite(obj).all():
+            return obj.tolist()  # already plain floats: the swept path needs no walk through its numbers
         return plain(obj.tolist())
     if isinstance(obj, (bool, np.bool_)):
         return bool(obj)

@@ -97,3 +97,13 @@ def test_addresses_parse():
     assert str(parse_address("127.0.0.1:7000")) == "127.0.0.1:7000"
     assert parse_address("unix:/tmp/d.sock").path == "/tmp/d.sock"
     assert parse_address("[::1]:7").host == "::1"
+
+
+def test_a_swept_point_that_is_not_three_numbers_is_named():
+    fields = observation_fields(observation(np.random.default_rng(2)))
+    reply = {"id": 1, "ok": True, "observation": fields, "true_pose": None}
+    assert check_reply("execute", 1, reply) is reply
+    for bad in ([0.0, True, 0.0], [0.0, 0.0], [0.0, "1", 0.0]):
+        broken = {**fields, "swept": [*fields["swept"][:7], bad, *fields["swept"][8:]]}
+        with pytest.raises(Violation, match="field 'swept' item 7 must be a list of 3 numbers"):
+            check_reply("execute", 1, {**reply, "observation": broken})
