@@ -70,6 +70,9 @@ def main() -> None:
                "actions": [s["wrt"] for s in got["steps"]], "reference_actions": [s["wrt"] for s in ref["steps"]],
                "outcome": got["outcome"], "reference_outcome": ref["outcome"],
                "same_entropies": [s["entropy"] for s in got["steps"]] == [s["entropy"] for s in ref["steps"]],
+               # both must plan with one calibration: a calibration rewritten between the two runs
+               # (another process calibrating into the same cache) changes the plans, not the protocol
+               "transition": got["transition"], "same_transition": got["transition"] == ref["transition"],
                "trial_seconds": got["seconds"], "overhead_seconds": link["overhead_seconds"],
                "overhead_fraction": link["overhead_seconds"] / got["seconds"], "messages": link["messages"],
                "bytes": link["bytes_sent"] + link["bytes_received"]}
