@@ -17,7 +17,7 @@ from ..core.errors import ConfigError
 from ..core.object_config import ObjectConfig
 from ..core.planner_config import PlannerConfig, TransitionParams, load_planner
 from ..core.robot_config import load_robot
-from ..wrt.calibration import GOAL_MAP_VERSION, calibrate, fit_reliability, scaled_goal
+from ..wrt.calibration import calibrate, fit_reliability, scaled_goal
 from ..wrt.goal_reliability import GoalReliability
 from ..wrt.calibration_artifact import CalibrationRecord, calibration_location, read_calibration, write_calibration
 from ..wrt.precompute import hand_layout, object_model
@@ -66,7 +66,7 @@ def run_calibration(cfg: ObjectConfig, backend: str = "pybullet", level: str = "
     """Calibrate ``cfg`` in ``backend`` unless an artifact made with the same settings exists."""
     params = load_planner()
     settings = {"level": level, "trials": int(trials), "goal_trials": int(goal_trials), "seed": int(seed),
-                "start": params.transition.model_dump(mode="json"), "goal_map": GOAL_MAP_VERSION}
+                "start": params.transition.model_dump(mode="json")}
     path, key = _location(cfg, backend)
     if not force:
         rec = read_calibration(path, key)

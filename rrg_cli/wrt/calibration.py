@@ -244,18 +244,12 @@ def collect_moves(cfg: ObjectConfig, backend, level: str, trials: int, seed: int
 # the share of the goal map's poses drawn inside the tolerances, where the planner declares
 # success and the reliability fit needs its samples; the rest cover one grid cell beyond
 GOAL_INSIDE = 2.0 / 3.0
-# the inside poses are drawn in equal shares from the tolerance box shrunk by these factors: a
-# belief that declares success is narrow about its estimate, and a goal grasp that holds only
-# millimetres about it (the Brita's handle) shows no success in a uniform draw over the box
-GOAL_SHRINK = (1.0, 0.5, 0.25)
-GOAL_MAP_VERSION = 2  # how goal_poses draws (in the calibration's settings: a change recalibrates)
 
 
 def goal_poses(cfg: ObjectConfig, level: str, count: int, seed: int) -> np.ndarray:
-    """Relative poses for the goal map: ``GOAL_INSIDE`` of them inside the tolerances (uniform
-    in the box scaled by each of ``GOAL_SHRINK`` in turn), the rest uniform over the tolerances
-    and one ``level`` grid cell beyond (θ over the preset's grid when the goal ignores θ), in a
-    seeded shuffled order. -> (count, 3)."""
+    """Relative poses for the goal map: ``GOAL_INSIDE`` of them uniform inside the tolerances,
+    the rest uniform over the tolerances and one ``level`` grid cell beyond (θ over the
+    preset's grid when the goal ignores θ), in a seeded shuffled order. -> (count, 3)."""
     rng = np.random.default_rng(seed)
     g = cfg.goal
     spacing = np.asarray(cfg.preset(level).grid.spacing, float)
@@ -263,12 +257,7 @@ def goal_poses(cfg: ObjectConfig, level: str, count: int, seed: int) -> np.ndarr
     tol = np.array([g.x_tol, g.y_tol, g.theta_tol if g.theta_tol is not None else half[2]])
     reach = tol + np.array([spacing[0], spacing[1], spacing[2] if g.theta_tol is not None else 0.0])
     inside = int(round(GOAL_INSIDE * count))
-    shrink = np.asarray(GOAL_SHRINK, float)[np.arange(inside) % len(GOAL_SHRINK)][:, None]
-    # θ-free goals keep θ over the whole range: only the tolerances a goal states shrink
-    if g.theta_tol is None:
-        shrink = np.column_stack([shrink, shrink, np.ones(inside)])
-    poses = np.concatenate([rng.uniform(-1.0, 1.0, (inside, 3)) * tol * shrink,
-                            rng.uniform(-reach, reach, (count - inside, 3))])
+    poses = np.concatenate([rng.uniform(-tol, tol, (inside, 3)), rng.uniform(-reach, reach, (count - inside, 3))])
     return poses[rng.permutation(count)]
 
 
