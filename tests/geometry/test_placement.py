@@ -8,31 +8,9 @@ import pytest
 import trimesh
 
 from rrg_cli.core.errors import ConfigError, MeshError
-from rrg_cli.core.object_config import load_object
 from rrg_cli.geometry.mesh import load_object_mesh, mesh_digest
 
-# everything of an object.yaml but its mesh
-REST = """\
-name: t
-mass: 0.3
-friction: 0.5
-resting_pose: [0.0, 0.0, 0.0]
-goal: {x_tol: 0.02, y_tol: 0.02}
-wrts:
-  - {name: goal, kind: goal, waypoints: [{xyz: [0, 0, 0.3]}, {xyz: [0, 0, 0.2]}]}
-uncertainty:
-  high: {sigma: [0.05, 0.05, 0.5236], grid: {shape: [31, 31, 25], spacing: [0.01, 0.01, 0.1]}}
-  low:  {sigma: [0.01, 0.01, 0.0524], grid: {shape: [31, 31, 25], spacing: [0.0025, 0.0025, 0.01]}}
-"""
-
-
-def one_sentence(msg: str) -> bool:
-    return "\n" not in msg and msg.endswith(".") and ". " not in msg.rstrip(".")
-
-
-def write_object(folder, mesh_block: str):
-    (folder / "object.yaml").write_text(mesh_block + REST)
-    return load_object(folder)
+from object_yaml import one_sentence, write_object
 
 # a 1 × 2 × 3 cm box whose centre sits at (0.1, 0.2, 0.3) in the file
 EXTENTS = np.array([0.01, 0.02, 0.03])
