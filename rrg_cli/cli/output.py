@@ -3,37 +3,20 @@
 from __future__ import annotations
 
 import json
-import math
 import sys
 from contextlib import contextmanager
 
-import numpy as np
 from rich.console import Console
 from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
                            TimeRemainingColumn)
 
+from ..core.jsonable import plain
+
 console = Console(stderr=True)
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (np.bool_,)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.floating, float)):
-        f = float(obj)
-        return f if math.isfinite(f) else None
-    return obj
-
-
 def emit_json(payload) -> None:
-    sys.stdout.write(json.dumps(_jsonable(payload)) + "\n")
+    sys.stdout.write(json.dumps(plain(payload)) + "\n")
     sys.stdout.flush()
 
 

@@ -4,33 +4,13 @@ by :mod:`.protocol` before anything here reads a reply."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ...core.backend import GraspOutcome
+from ...core.jsonable import plain
 from ...core.object_config import GoalConfig, WRTConfig
 from ...core.observation import Contact, Observation
 from .protocol import Violation
-
-
-def plain(obj):
-    """numpy values as JSON values (non-finite floats as null: NaN is not JSON)."""
-    if isinstance(obj, dict):
-        return {str(k): plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [plain(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        if obj.dtype.kind == "f" and np.isfinite(obj).all():
-            return obj.tolist()  # already plain floats: the swept path needs no walk through its numbers
-        return plain(obj.tolist())
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    return obj
 
 
 def pose_or_none(value) -> list | None:
