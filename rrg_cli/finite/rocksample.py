@@ -14,6 +14,7 @@ claim to reproduce.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from .pomdp import POMDP
 
@@ -35,36 +36,40 @@ def rocksample(n: int = 4, rocks=DEFAULT_ROCKS_4_4, start: tuple[int, int] = (0,
     x, y = cell % n, cell // n
     rock_at = -np.ones((n, n), int)
     rock_at[rocks[:, 0], rocks[:, 1]] = np.arange(k)
-    T = np.zeros((A, S, S))
+    # each action moves a state to one successor: T_a is a 0/1 matrix given by that map (sparse:
+    # RockSample[7,8] dense would be 13 × 12,545² floats, 16 GB)
+    succ = np.empty((A, S), np.int64)
     R = np.zeros((A, S))
     O = np.zeros((A, S, 3))   # none, good, bad
     for a, (dx, dy) in enumerate([(0, 1), (0, -1), (1, 0), (-1, 0)]):
         nx, ny = x + dx, y + dy
         off_east = nx >= n
         nx, ny = np.clip(nx, 0, n - 1), np.clip(ny, 0, n - 1)
-        to = np.where(off_east, exit_, (ny * n + nx) * K + bits)
-        T[a, idx, to] = 1.0
+        succ[a, idx] = np.where(off_east, exit_, (ny * n + nx) * K + bits)
         R[a, idx] = np.where(off_east, 10.0, 0.0)
     r = rock_at[x, y]                                   # rock under the agent, −1 if none
     has = r >= 0
     good = has & ((bits >> np.maximum(r, 0)) & 1).astype(bool)
     new_bits = np.where(good, bits & ~(1 << np.maximum(r, 0)), bits)
-    T[4, idx, cell * K + new_bits] = 1.0
+    succ[4, idx] = cell * K + new_bits
     R[4, idx] = np.where(has, np.where(good, 10.0, -10.0), -100.0)
     for i in range(k):
-        T[5 + i, idx, idx] = 1.0
+        succ[5 + i, idx] = idx
         d = np.hypot(x - rocks[i, 0], y - rocks[i, 1])
         p = (1 + 2.0 ** (-d / d0)) / 2
         g = ((bits >> i) & 1).astype(bool)
         O[5 + i, idx, 1] = np.where(g, p, 1 - p)
         O[5 + i, idx, 2] = np.where(g, 1 - p, p)
-    T[:, exit_, exit_] = 1.0
+    succ[:, exit_] = exit_
     O[:5, :, 0] = 1.0
     O[5:, exit_, :] = 0.0
     O[5:, exit_, 0] = 1.0
+    ones, rows = np.ones(S), np.arange(S)
+    T = [sp.csr_matrix((ones, (rows, succ[a])), shape=(S, S)) for a in range(A)]
     start_vec = np.zeros(S)
     start_vec[(start[1] * n + start[0]) * K + np.arange(K)] = 1.0 / K
     names = [f"x{c % n}y{c // n}r{b:0{k}b}" for c, b in zip(cell, bits)] + ["exit"]
-    return POMDP(tuple(names), tuple(acts), ("none", "good", "bad"), T, O, R, float(discount),
-                 start_vec, None, {"generator": f"rocksample(n={n}, rocks={rocks.tolist()}, start={start}, d0={d0})"}
+    return POMDP(tuple(names), tuple(acts), ("none", "good", "bad"), T, [sp.csr_matrix(o) for o in O], R,
+                 float(discount), start_vec, None,
+                 {"generator": f"rocksample(n={n}, rocks={rocks.tolist()}, start={start}, d0={d0})"}
                  ).validate("rocksample")

@@ -103,3 +103,42 @@ def test_malformed_file_names_file_and_line(tmp_path, body, line, words):
 def test_missing_file_is_a_model_error(tmp_path):
     with pytest.raises(ModelError, match="file not found"):
         read_pomdp(tmp_path / "nope.pomdp")
+
+
+def _uniform_text(S: int, t_spec: str) -> str:
+    return (f"discount: 0.95\nstates: {S}\nactions: 2\nobservations: 2\nstart: uniform\n"
+            f"T: * {t_spec}\nO: * uniform\nR: * : * : * : * 1\n")
+
+
+def test_a_12000_state_uniform_model_parses_sparse_in_bounded_memory():
+    import tracemalloc
+
+    tracemalloc.start()
+    m = parse_pomdp(_uniform_text(12_000, "identity"))
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert m.shape == (12_000, 2, 2)
+    assert m.nnz == (2 * 12_000, 2 * 2 * 12_000)   # identity and uniform rows, never dense S × S
+    assert peak < 40e6                             # dense T alone would be 2.3 GB
+    assert m.Ts[1][5, 5] == 1.0 and m.Os[0][7, 1] == 0.5
+
+
+def test_a_12000_state_uniform_transition_is_refused_before_allocation():
+    import tracemalloc
+
+    tracemalloc.start()
+    with pytest.raises(ModelError) as err:
+        parse_pomdp(_uniform_text(12_000, "uniform"), "big.pomdp")
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    msg = str(err.value)
+    assert msg.startswith("big.pomdp:") and "--max-memory" in msg and "288,048,000 nonzero" in msg
+    assert peak < 40e6
+
+
+def test_the_memory_limit_is_configurable():
+    text = _uniform_text(2_000, "uniform")   # 8M transition entries
+    with pytest.raises(ModelError, match="over the limit of 0.5 GB"):
+        parse_pomdp(text, max_bytes=int(0.5e9))
+    m = parse_pomdp(text, max_bytes=int(3e9))
+    assert m.nnz[0] == 2 * 2_000 ** 2
