@@ -331,7 +331,9 @@ class _Parser:
         # rewards of (a, s) alone need no (A, S, S', Z) table: the usual case, and 1.2 GB at 12,000 states
         flat = all(self.flat_reward(f, v, S, Z) for f, v, _, _ in self.rewards)
         plans = {k: self.plan(self.tables[k], A, S, S if k == "T" else Z, start) for k in ("T", "O")}
-        self.check_memory(None, plans["T"][-1], plans["O"][-1], full_rewards=not flat)
+        # a refusal names the line of the write that adds the most entries (e.g. 'T: 0 uniform')
+        big = max(plans["T"][-1], plans["O"][-1], key=lambda e: e[0])
+        self.check_memory(big[1], plans["T"][-2], plans["O"][-2], full_rewards=not flat)
         Ts = self.assemble("T", plans["T"], A, S, S, actions, states, start)
         Os = self.assemble("O", plans["O"], A, S, Z, actions, states, start)
         R, R4 = self.build_rewards(flat, A, S, Z)
@@ -366,21 +368,24 @@ class _Parser:
         count = len(tab.v) + wild_count
         per_row = {"uniform": n, "reset": int(np.count_nonzero(start)), "identity": 1}
         used, cells = np.unique(source[source >= 0], return_counts=True)
+        biggest = (0, None)  # the most entries one write adds, and its line
         for k, c in zip(used, cells):
             src = tab.rows[k][2]
             if isinstance(src, str):
-                count += int(c) * per_row[src]
+                add = int(c) * per_row[src]
             elif src[0] == "row":
-                count += int(c) * int(np.count_nonzero(src[1]))
+                add = int(c) * int(np.count_nonzero(src[1]))
             else:  # a matrix: the rows it still holds, in whichever actions
-                count += int(np.count_nonzero(src[1][np.flatnonzero(source.ravel() == k) % S]))
-        return stamp, source, line, count
+                add = int(np.count_nonzero(src[1][np.flatnonzero(source.ravel() == k) % S]))
+            count += add
+            biggest = max(biggest, (add, tab.rows[k][4]), key=lambda e: e[0])
+        return stamp, source, line, count, biggest
 
     def assemble(self, kw: str, plan, A: int, S: int, n: int, actions, states, start) -> tuple:
         """The table as A CSR matrices (S, n): every row's last whole-row write, overridden by the
         single entries written after it (the last one of each (a, s, t) wins); rows checked."""
         tab = self.tables[kw]
-        stamp, source, line, _ = plan
+        stamp, source, line = plan[:3]
         a = [np.asarray(tab.a, np.int64)]
         s = [np.asarray(tab.s, np.int64)]
         t = [np.asarray(tab.t, np.int64)]

@@ -54,12 +54,12 @@ def test_initial_bounds_are_bounds():
 
 def test_upper_point_pruning_keeps_the_stored_values():
     """After pruning, the sawtooth is still at most v_i at every stored belief, and never tighter."""
-    from rrg_cli.finite.hsvi import _Upper
+    from rrg_cli.finite.hsvi import UpperBound
 
     rng = np.random.default_rng(3)
     S = 6
     corners = rng.uniform(5, 10, S)
-    up = _Upper(corners)
+    up = UpperBound(corners)
     beliefs, values = [], []
     for _ in range(120):
         b = rng.dirichlet(np.ones(S) * 0.3) * (rng.random(S) < 0.6)
@@ -128,7 +128,7 @@ def test_self_consistent_backup_solves_a_self_loop_in_closed_form():
     """Two actions that both leave an uninformative belief unchanged: the self-consistent
     backup reaches the exact value from a very loose bound in one step, where a plain backup
     only moves by a factor γ."""
-    from rrg_cli.finite.hsvi import _Backup, _Lower, _Upper, blind_lower
+    from rrg_cli.finite.hsvi import Backups, LowerBound, UpperBound, blind_lower
 
     g = 0.95
     T = np.stack([np.eye(2), np.eye(2)])       # both actions stay put
@@ -136,9 +136,9 @@ def test_self_consistent_backup_solves_a_self_loop_in_closed_form():
     R = np.array([[-1.0, -1.0], [0.0, -3.0]])  # "wait" −1 everywhere; "stop" 0 in s0, −3 in s1
     b = np.array([0.5, 0.5])
     exact = max(R @ b) / (1 - g)               # the belief never changes: the best blind policy
-    up = _Upper(np.full((2, 2), 10.0))         # a valid but very loose Q
-    bk = _Backup(T, O, R, g)
-    ev = bk.evaluate(b, _Lower(blind_lower(T, R, g), np.arange(2)), up)
+    up = UpperBound(np.full((2, 2), 10.0))         # a valid but very loose Q
+    bk = Backups(T, O, R, g)
+    ev = bk.evaluate(b, LowerBound(blind_lower(T, R, g), np.arange(2)), up)
     plain = ev["q_up"].max()
     q = bk.self_consistent(b, ev, up, float(up.values(b[None])[0]))
     assert plain > 8.0                          # −1 + 0.95·10
@@ -149,12 +149,12 @@ def test_self_consistent_backup_solves_a_self_loop_in_closed_form():
 def test_sawtooth_kernel_matches_the_formula():
     """U(x) = max_a min(Q_a·x, min_i Q_a·x + r_i(x)(q_i[a] − Q_a·b_i)) over contained points,
     written out with numpy loops, against the compiled kernel (and the pruning kernel)."""
-    from rrg_cli.finite.hsvi import _Upper
+    from rrg_cli.finite.hsvi import UpperBound
 
     rng = np.random.default_rng(5)
     A, S = 3, 70  # more than 64 states: the support bit sets span two words
     Q = rng.uniform(0, 10, (A, S))
-    up = _Upper(Q)
+    up = UpperBound(Q)
     for _ in range(60):
         b = rng.dirichlet(np.ones(S)) * (rng.random(S) < 0.15)
         if (b > 0).sum() < 2:
@@ -205,13 +205,13 @@ def test_eps_support_sawtooth_matches_the_formula_and_only_tightens():
     """With a floor, a point whose support reaches states where x is 0 gives
     Q_a·x + r (gap_a + Σ_{x(s)=0} b_i(s)(Q_a(s) − floor_a(s))), r over x's states, when that is
     below Q_a·x; written out with numpy loops against the kernel."""
-    from rrg_cli.finite.hsvi import _Upper
+    from rrg_cli.finite.hsvi import UpperBound
 
     rng = np.random.default_rng(8)
     A, S = 3, 70
     Q = rng.uniform(0, 10, (A, S))
     floor = Q - rng.uniform(5, 40, (A, S))
-    plain, eps = _Upper(Q), _Upper(Q, floor)
+    plain, eps = UpperBound(Q), UpperBound(Q, floor)
     for _ in range(60):
         b = rng.dirichlet(np.ones(S)) * (rng.random(S) < 0.15)
         if (b > 0).sum() < 2:
@@ -266,7 +266,7 @@ def test_worst_floor_is_below_every_plan_that_starts_with_the_action():
 
 def test_lower_backup_kernel_matches_the_dense_formula():
     """The sparse compiled backup against α_a = R_a + γ T_a Σ_z O_az α_{a,z} with dense numpy."""
-    from rrg_cli.finite.hsvi import _Backup, _Lower
+    from rrg_cli.finite.hsvi import Backups, LowerBound
 
     rng = np.random.default_rng(2)
     A, S, Z, n = 3, 9, 5, 12
@@ -277,7 +277,7 @@ def test_lower_backup_kernel_matches_the_dense_formula():
     R = rng.normal(size=(A, S))
     V = rng.normal(size=(n, S))
     g = 0.9
-    bk, low = _Backup(T, O, R, g), _Lower(V, np.zeros(n, int))
+    bk, low = Backups(T, O, R, g), LowerBound(V, np.zeros(n, int))
     B = rng.dirichlet(np.ones(S) * 0.5, 15) * (rng.random((15, S)) < 0.7)
     B = B[B.sum(1) > 0]
     B /= B.sum(1, keepdims=True)
@@ -307,9 +307,9 @@ def test_sweeps_keep_the_bounds_around_the_exact_value():
 
 
 def test_batched_upper_q_matches_the_one_belief_backup():
-    """_Backup.upper_q (chunked, on threads) gives each belief's upper Q-values as evaluate does,
+    """Backups.upper_q (chunked, on threads) gives each belief's upper Q-values as evaluate does,
     and the greedy children it returns are normalised children of the greedy action."""
-    from rrg_cli.finite.hsvi import _Backup, _Lower, _Upper
+    from rrg_cli.finite.hsvi import Backups, LowerBound, UpperBound
 
     rng = np.random.default_rng(11)
     A, S, Z, g = 3, 7, 4, 0.9
@@ -320,13 +320,15 @@ def test_batched_upper_q_matches_the_one_belief_backup():
     O[..., 0] += 1e-3
     O /= O.sum(-1, keepdims=True)
     R = rng.uniform(-5, 5, (A, S))
-    up = _Upper(qmdp_upper(T, R, g))
+    up = UpperBound(qmdp_upper(T, R, g))
     for _ in range(20):
         b = rng.dirichlet(np.ones(S)) * (rng.random(S) < 0.6)
         if b.sum() > 0:
             up.add(b / b.sum(), up.action_values((b / b.sum())[None])[0] - rng.uniform(0, 1, A))
-    bk = _Backup(T, O, R, g)
-    lower = _Lower(blind_lower(T, R, g), np.arange(A))
+    from concurrent.futures import ThreadPoolExecutor
+
+    bk = Backups(T, O, R, g, ThreadPoolExecutor(2))
+    lower = LowerBound(blind_lower(T, R, g), np.arange(A))
     gap = up.q[: up.k] - up.qb[: up.k]
     wide = rng.dirichlet(np.ones(S), 300)             # 300 rows: three chunks, two threads
     narrow = np.zeros((300, S))                       # two states each: the compiled sparse path
@@ -351,11 +353,11 @@ def test_batched_upper_q_matches_the_one_belief_backup():
 
 def test_a_corner_point_keeps_the_points_vector_values():
     """Adding a corner lowers one column of Q; the points' Q·b_i (qb) follow it exactly."""
-    from rrg_cli.finite.hsvi import _Upper
+    from rrg_cli.finite.hsvi import UpperBound
 
     rng = np.random.default_rng(3)
     A, S = 3, 6
-    up = _Upper(rng.uniform(5, 10, (A, S)))
+    up = UpperBound(rng.uniform(5, 10, (A, S)))
     for _ in range(12):
         b = rng.dirichlet(np.ones(S)) * (rng.random(S) < 0.7)
         if b.sum() > 0:
@@ -370,12 +372,12 @@ def test_the_upper_bound_stays_valid_while_threads_change_it():
     a writer adds points and corners and prunes while readers check U_a(x) ≥ f_a(x)."""
     import threading
 
-    from rrg_cli.finite.hsvi import _Upper
+    from rrg_cli.finite.hsvi import UpperBound
 
     rng = np.random.default_rng(5)
     A, S = 3, 12
     F = rng.uniform(-5, 5, (A, S))                       # f_a(x) = F_a·x
-    up = _Upper(F + 20.0)
+    up = UpperBound(F + 20.0)
 
     def belief(r):
         b = r.dirichlet(np.ones(S)) * (r.random(S) < 0.4)

@@ -105,8 +105,9 @@ CASES = [
     pomdp("duplicate-names", "discount: 0.9\nstates: a a\n", "line 2", "duplicate"),
     pomdp("too-few-numbers", HEAD + "T: 0\n1 0 0\nO: 0 uniform\n", "line 5", "needs 4"),
     pomdp("declared-late", HEAD + OK_TO + "states: 3\n", "line 7", "before the first"),
-    pomdp("uniform-12000", _big_uniform(12_000), "line 4", "12,000 states", "GB", "--max-memory"),
-    pomdp("uniform-30000", _big_uniform(30_000), "line 4", "30,000 states", "GB"),
+    # sparse models: refused at the line whose entries make the model big, 'T: 0 uniform'
+    pomdp("uniform-12000", _big_uniform(12_000), "line 8", "12,000 states", "GB", "--max-memory"),
+    pomdp("uniform-30000", _big_uniform(30_000), "line 8", "30,000 states", "GB"),
     pomdp("count-absurd", "discount: 0.9\nstates: 99999999999999\n", "line 2", "GB"),
     pomdp("max-memory-small", _big_uniform(2_000), "2,000 states", "0.1 GB", args=("--max-memory", "0.1")),
     # --- configs/finite/*.yaml (rrg build-model) --------------------------------------------
