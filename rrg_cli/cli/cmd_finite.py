@@ -40,22 +40,41 @@ def register(app: typer.Typer) -> None:
 
     @app.command("solve")
     def solve_cmd(file: Path = typer.Argument(..., help="a Cassandra .pomdp file"),
-                  timeout: float = typer.Option(10.0, "--timeout", min=0.001, help="seconds HSVI may take"),
+                  timeout: float = typer.Option(10.0, "--timeout", min=0.001,
+                                                help="seconds the solve may take (initial bounds included, parsing not)"),
                   epsilon: float = typer.Option(1e-3, "--epsilon", min=0.0),
                   max_memory: float = typer.Option(2.0, "--max-memory", min=0.001,
-                                                   help="GB the dense model and HSVI's working set may take"),
-                  seed: int = typer.Option(0, "--seed", min=0, help="seeds the observations HSVI's trials follow"),
+                                                   help="GB the sparse model and the solver's working set may take"),
+                  seed: int = typer.Option(0, "--seed", min=0,
+                                           help="seeds the observations HSVI's trials follow and the simulations"),
+                  threads: int = typer.Option(None, "--threads", min=1,
+                                              help="threads to use (default: the cores other processes leave free)"),
+                  policy_out: Path = typer.Option(None, "--policy-out",
+                                                  help="write the alpha vectors: FILE.policy (SARSOP XML) or FILE.h5"),
+                  simulate_runs: int = typer.Option(0, "--simulate", min=0,
+                                                    help="simulate the policy N times and report its mean discounted reward"),
                   json: bool = typer.Option(False, "--json")) -> None:
         """Solve any .pomdp file with HSVI."""
+        from ..core.errors import ModelError
         from ..finite.pomdp_format import read_pomdp, require_discounted
 
+        if policy_out is not None and policy_out.suffix.lower() not in (".policy", ".xml", ".h5", ".hdf5"):
+            raise ModelError(f"--policy-out {policy_out}: unknown policy file type {policy_out.suffix!r}; "
+                             f"name it .policy (SARSOP XML) or .h5.")
         m = read_pomdp(file, max_bytes=int(max_memory * 1e9))
         require_discounted(m, str(file))
-        from ..finite.hsvi import solve_hsvi  # compiled kernels: after the file is known to be good
-        r = solve_hsvi(m, epsilon=epsilon, timeout=timeout, seed=seed)
+        # compiled kernels: after the file is known to be good
+        from ..finite.hsvi import HSVISolver, simulate, solve_info, write_policy
+
+        policy, r = solve_info(HSVISolver(epsilon=epsilon, timeout=timeout, seed=seed, threads=threads), m)
         S, A, Z = m.shape
         out = {"states": S, "actions": A, "observations": Z, "lower": r.lower, "upper": r.upper,
-               "seconds": r.seconds, "alpha_vectors": int(len(r.policy.vectors)), "seed": seed}
+               "seconds": r.seconds, "alpha_vectors": int(len(policy.vectors)), "seed": seed,
+               "cpu_seconds": r.cpu_seconds, "threads": r.threads, "converged": r.converged}
+        if policy_out is not None:
+            out["policy_out"] = str(write_policy(policy, policy_out, Path(file).name))
+        if simulate_runs:
+            out["simulation"] = simulate(policy, m, simulate_runs, seed)
         if json:
             emit_json(out)
         else:

@@ -40,7 +40,8 @@ def test_solve_tiger_json_keys_exactly(capsys):
     code, out, err = run(["solve", str(DATA / "tiger.pomdp"), "--timeout", "5", "--epsilon", "0.01", "--json"], capsys)
     assert code == 0
     data = json.loads(out)
-    assert list(data) == SOLVE_KEYS + ["seed"]  # the keys, then the seed of HSVI's trials
+    # the keys, then the seed of HSVI's trials, the CPU time, threads and whether it converged
+    assert list(data) == SOLVE_KEYS + ["seed", "cpu_seconds", "threads", "converged"]
     assert data["seed"] == 0
     assert (data["states"], data["actions"], data["observations"]) == (2, 3, 2)
     assert data["lower"] <= 19.37 + 0.01 and data["upper"] >= 19.37 - 0.01
@@ -84,3 +85,29 @@ def test_malformed_pomdp_through_the_cli(tmp_path, capsys, body, line):
 def test_graph_file_must_be_dot(tmp_path, capsys):
     code, out, err = run(["build-model", "--config", str(quick_config(tmp_path)), "--graph", str(tmp_path / "g.png")], capsys)
     assert code != 0 and "Traceback" not in err and ".dot" in err
+
+
+def test_solve_writes_the_policy_and_simulates_it(tmp_path, capsys):
+    out_file = tmp_path / "tiger.policy"
+    code, out, err = run(["solve", str(DATA / "tiger.pomdp"), "--timeout", "5", "--epsilon", "0.01", "--threads", "1",
+                          "--policy-out", str(out_file), "--simulate", "500", "--seed", "2", "--json"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    assert data["threads"] == 1 and data["policy_out"] == str(out_file)
+    assert out_file.read_text().count("<Vector action=") == data["alpha_vectors"]
+    sim = data["simulation"]
+    assert sim["runs"] == 500 and sim["seed"] == 2 and sim["ci95"][0] < sim["mean"] < sim["ci95"][1]
+    assert sim["ci95"][0] < 19.37 < sim["ci95"][1]
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--policy-out", "p.txt"], ".policy (SARSOP XML) or .h5"),
+    (["--threads", "0"], "--threads"),
+    (["--max-memory", "0.1"], "--max-memory"),
+])
+def test_solve_option_errors_are_one_sentence(tmp_path, capsys, argv, words):
+    big = tmp_path / "big.pomdp"
+    big.write_text("discount: 0.95\nstates: 3000\nactions: 2\nobservations: 2\nT: * uniform\nO: * uniform\n")
+    code, out, err = run(["solve", str(big), *argv, "--json"], capsys)
+    assert code != 0 and out == "" and "Traceback" not in err
+    assert words in err and err.strip().endswith(".")
