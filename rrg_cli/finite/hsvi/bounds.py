@@ -49,21 +49,18 @@ def blind_lower(T, R: np.ndarray, gamma: float, deadline: float = np.inf, tol: f
     """
     Ts = as_csr(T)
     alpha = np.repeat(R.min(1, keepdims=True) / (1 - gamma), R.shape[1], axis=1)
-    big = stacked(Ts)
-    A, S = R.shape
-    for _ in range(100_000):
-        # row (a, s) of the stack times α_a: each action's own vector
-        new = R + gamma * _per_action(big, alpha, A, S)
-        done = np.max(np.abs(new - alpha)) < tol * max(1.0, np.abs(alpha).max())
-        alpha = new
-        if done or time.perf_counter() > deadline:
+    for a, Ta in enumerate(Ts):  # one action at a time: each converges at its own pace
+        v = alpha[a]
+        for _ in range(100_000):
+            new = R[a] + gamma * (Ta @ v)
+            done = np.max(np.abs(new - v)) < tol * max(1.0, np.abs(v).max())
+            v = new
+            if done or time.perf_counter() > deadline:
+                break
+        alpha[a] = v
+        if time.perf_counter() > deadline:  # the actions not reached keep R_a,min/(1 − γ)
             break
     return alpha
-
-
-def _per_action(big: sp.csr_matrix, V: np.ndarray, A: int, S: int) -> np.ndarray:
-    """(A, S) with [a, s] = Σ_s' T[a, s, s'] V[a, s'] (big: the stacked T, V: (A, S))."""
-    return (big @ V.T).reshape(A, S, A)[np.arange(A), :, np.arange(A)]
 
 
 def worst_lower(T, R: np.ndarray, gamma: float, tol: float = 1e-9, deadline: float = np.inf) -> np.ndarray:

@@ -28,7 +28,7 @@ from .bounds import blind_lower, fib_upper, observed_transitions, qmdp_upper, wo
 from .lower import LowerBound
 from .options import HSVISolver
 from .policy import AlphaPolicy
-from .upper import UpperBound
+from .upper import UpperBound, belief_key
 
 
 @dataclass
@@ -96,6 +96,7 @@ class _Search:
         # how long the last corner sweep took; before the first, a guess per child entry
         self.corner_seconds = 1e-7 * self.corners.X.nnz if self.corners is not None else 0.0
         self.b0_reach = 1e-3           # the reach of the next round's sweep from b₀
+        self.corner_cursor = 0         # the first corner of the next round's block (corner_roots)
         self.stop = threading.Event()  # tells the sweeps' thread to finish
         self.sweeper: threading.Thread | None = None
         self.sweep_error: list[BaseException] = []
@@ -179,7 +180,7 @@ class _Search:
         1e-10) is not grown again; at most ``limit`` beliefs and ``depth`` levels below the
         roots, and no new level after the time ``until``."""
         levels, reach, total = [roots], [np.ones(len(roots))], len(roots)
-        seen = {np.round(x, 10).tobytes() for x in roots}
+        seen = {belief_key(x) for x in roots}
         while total < limit and len(levels) <= depth and time.perf_counter() < until:
             grown = children(levels[-1], reach[-1])
             if grown is None:
@@ -187,7 +188,7 @@ class _Search:
             X, w = grown
             fresh = []
             for i, x in enumerate(X):
-                key = np.round(x, 10).tobytes()
+                key = belief_key(x)
                 if key not in seen:
                     seen.add(key)
                     fresh.append(i)
@@ -255,7 +256,7 @@ class _Search:
         from b₀ (a little deeper each round); True when it cut b₀'s gap by a tenth or more."""
         o = self.opts
         lo, up = self.root()
-        self.upper_sweep(np.eye(self.S), o.corner_reach, o.max_sweep, o.corner_lower, deadline, o.corner_depth)
+        self.upper_sweep(self.corner_roots(), o.corner_reach, o.max_sweep, o.corner_lower, deadline, o.corner_depth)
         if self.corners is not None and not self.stop.is_set() \
                 and time.perf_counter() + self.corner_seconds < deadline:
             self.corner_sweep()
@@ -263,6 +264,17 @@ class _Search:
         self.b0_reach /= np.sqrt(10.0)
         lo2, up2 = self.root()
         return up2 - lo2 < 0.9 * (up - lo)
+
+    def corner_roots(self, block: int = 1024) -> np.ndarray:
+        """The corners e_s a round sweeps from (k, S): all of them up to ``block`` states, else the
+        next ``block`` in turn (an identity of 12,545 states is 1.3 GB and takes seconds to fill)."""
+        if self.S <= block:
+            return np.eye(self.S)
+        states = (self.corner_cursor + np.arange(block)) % self.S
+        self.corner_cursor = int(states[-1] + 1) % self.S
+        roots = np.zeros((block, self.S))
+        roots[np.arange(block), states] = 1.0
+        return roots
 
     def sweep_rounds(self) -> None:
         """Rounds of tree sweeps in their own thread until the time limit or ``stop``.

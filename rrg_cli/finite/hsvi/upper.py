@@ -12,6 +12,13 @@ from .sawtooth import (_indexed_sawtooth_kernel, _prune_kernel, _sawtooth_kernel
                        _support_bits)
 
 
+def belief_key(b: np.ndarray) -> bytes:
+    """A belief (S,) as a dictionary key, equal for beliefs equal to 1e-10: its support and the
+    values there (rounding all S entries cost a tenth of a second per hundred beliefs at 12,545 states)."""
+    nz = np.flatnonzero(b)
+    return nz.tobytes() + np.round(b[nz], 10).tobytes()
+
+
 class UpperBound:
     """Upper bound from FIB-style Q vectors plus belief points with per-action values.
 
@@ -178,7 +185,7 @@ class UpperBound:
                 self._refresh(s, old)
                 return True
             return False
-        key = np.round(b, 10).tobytes()
+        key = belief_key(b)
         j = self.index.get(key)
         if j is not None:  # a revisited belief: keep one point with the better values
             new = np.minimum(self.q[j], q)
@@ -273,5 +280,5 @@ class UpperBound:
                 self.k = len(keep)
                 self.count = (self.P[: self.k] > 1e-12).sum(0)
                 self._lists = None
-                self.index = {np.round(self.P[i], 10).tobytes(): i for i in range(self.k)}
+                self.index = {belief_key(self.P[i]): i for i in range(self.k)}
                 return total - self.k
