@@ -20,6 +20,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ...core.errors import ModelError
 from ..pomdp import POMDP
@@ -416,9 +417,15 @@ class _Search:
 
 
 def run_search(model: POMDP, opts: HSVISolver, start: np.ndarray | None = None) -> HSVIResult:
-    """Solve ``model`` from ``start`` (default ``model.start``) with ``opts``; the clock starts here."""
+    """Solve ``model`` from ``start`` (default ``model.start``) with ``opts``; the clock starts here.
+
+    BLAS runs on one thread meanwhile: the solver's products are small (a belief against Γ), and
+    OpenBLAS's own threads, spinning on a loaded machine, made one (1, 3,201) × (3,201, 216)
+    product take 8 ms instead of 0.09 ms (a third of RockSample[5,7]'s time); the solver's
+    parallel work is its own threads' (``threads``)."""
     t0 = time.perf_counter()
     c0 = time.process_time()
-    res = _Search(model, opts, start, t0).run(model)
+    with threadpool_limits(limits=1, user_api="blas"):
+        res = _Search(model, opts, start, t0).run(model)
     res.cpu_seconds = time.process_time() - c0
     return res
