@@ -325,9 +325,7 @@ def test_batched_upper_q_matches_the_one_belief_backup():
         b = rng.dirichlet(np.ones(S)) * (rng.random(S) < 0.6)
         if b.sum() > 0:
             up.add(b / b.sum(), up.action_values((b / b.sum())[None])[0] - rng.uniform(0, 1, A))
-    from concurrent.futures import ThreadPoolExecutor
-
-    bk = Backups(T, O, R, g, ThreadPoolExecutor(2))
+    bk = Backups(T, O, R, g, threads=2)
     lower = LowerBound(blind_lower(T, R, g), np.arange(A))
     gap = up.q[: up.k] - up.qb[: up.k]
     wide = rng.dirichlet(np.ones(S), 300)             # 300 rows: three chunks, two threads

@@ -47,7 +47,7 @@ def _upper_q_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Q, pbits, P, pidx, 
     each child x_z = c_a ⊙ O[a, ·, z] as a list over supp c_a (O's nonzeros optr/oz/op), and
     the points visited through the lists of supp x_z. Q (A, S) the vectors; P, pbits, pidx, pn,
     gap, order, start as for the indexed sawtooth. Writes q (m, A) and pz (m, A, Z) =
-    P(z | b, a); children with pz ≤ 1e-15 count as 0 (as in :meth:`_Backup.evaluate`).
+    P(z | b, a); children with pz ≤ 1e-15 count as 0 (as in :meth:`Backups.evaluate`).
     """
     m, S = B.shape
     A = R.shape[0]
@@ -192,9 +192,9 @@ class Backups:
     beliefs and observations (:func:`_lower_backup_kernel`).
     """
 
-    def __init__(self, T, O, R, gamma, pool: ThreadPoolExecutor | None = None):
-        """T, O: per-action matrices (sparse or dense) or dense (A, S, K) arrays; ``pool``: the
-        threads batches of backups may use (None: this thread only)."""
+    def __init__(self, T, O, R, gamma, threads: int = 1):
+        """T, O: per-action matrices (sparse or dense) or dense (A, S, K) arrays; ``threads``: how
+        many threads batches of backups may use (a pool of its own, :meth:`close` ends it)."""
         self.Ts, Os = as_csr(T), as_csr(O)
         self.TT = tuple(t.T.tocsr() for t in self.Ts)        # b T_a as T_aᵀ b
         self.R, self.gamma = np.ascontiguousarray(R, float), gamma
@@ -202,7 +202,14 @@ class Backups:
         self.A, self.Z = len(Os), Os[0].shape[1]
         self.optr, self.oz, self.op = _flat_rows(Os)
         self.tptr, self.tt, self.tp = _flat_rows(self.Ts)
-        self.pool = pool
+        self.workers = max(1, int(threads))
+        self.pool = ThreadPoolExecutor(self.workers) if self.workers > 1 else None
+
+    def close(self) -> None:
+        """End the pool's threads (the backups then run on the caller's thread)."""
+        if self.pool is not None:
+            self.pool.shutdown()
+            self.pool, self.workers = None, 1
 
     def successors(self, a: int, B: np.ndarray) -> np.ndarray:
         """B T_a for the rows of B (m, S) → (m, S)."""
@@ -224,7 +231,7 @@ class Backups:
             _lower_backup_kernel(B[lo:hi], self.tptr, self.tt, self.tp, self.R, float(self.gamma), self.optr,
                                  self.oz, self.op, Vt, alpha[lo:hi], act[lo:hi], value[lo:hi], lb[lo:hi])
 
-        workers = self.pool._max_workers if threads and self.pool is not None else 1
+        workers = self.workers if threads and self.pool is not None else 1
         if m < 16 or workers == 1:  # a thread hand-off costs more than a few beliefs' backups
             rows(0, m)
         else:       # the kernel releases the GIL: a share of the rows on each thread
@@ -387,10 +394,11 @@ class CornerSweep:
     RockSample[5,7]'s would take 3 GB).
     """
 
-    def __init__(self, T, O, R, gamma):
+    def __init__(self, T, O, R, gamma, TO=None):
+        """TO: :func:`~.bounds.observed_transitions` of T and O when already built."""
         A, S = R.shape
         self.R, self.gamma, self.S, self.A = R, gamma, S, A
-        X = observed_transitions(T, O)                            # row (a, z, s), CSR
+        X = observed_transitions(T, O) if TO is None else TO     # row (a, z, s), CSR
         live = np.flatnonzero(np.asarray(X.sum(1)).ravel() > 1e-15)
         self.X = X[live]                                           # (n, S): the corner children
         Z = X.shape[0] // (A * S)

@@ -29,14 +29,17 @@ def stacked(Ts) -> sp.csr_matrix:
     return sp.vstack(as_csr(Ts), format="csr")
 
 
-def observed_transitions(Ts, Os) -> sp.csr_matrix:
+def observed_transitions(Ts, Os, deadline: float = np.inf) -> sp.csr_matrix | None:
     """(A·Z·S, S'): row (a, z, s) holds T[a, s, s'] O[a, s', z] — the unnormalised child of the
-    corner e_s after (a, z), and the fast informed bound's matrix."""
+    corner e_s after (a, z), and the fast informed bound's matrix. None once ``deadline`` passes
+    (nnz(T)·Z entries: seconds on a dense model of thousands of states)."""
     Ts, Os = as_csr(Ts), as_csr(Os)
     blocks = []
     for T, O in zip(Ts, Os):
         Od = O.toarray()
         for z in range(O.shape[1]):
+            if time.perf_counter() > deadline:
+                return None
             blocks.append(T @ sp.diags(Od[:, z]))
     return sp.vstack(blocks, format="csr")
 
@@ -101,12 +104,15 @@ def fib_upper(T, O, R: np.ndarray, gamma: float, Q: np.ndarray, deadline: float 
               tol: float = 1e-7, TO: sp.csr_matrix | None = None) -> np.ndarray:
     """Fast informed bound: Q(a,s) = R(a,s) + γ Σ_z max_a' Σ_s' T[a,s,s'] O[a,s',z] Q(a',s').
 
-    Q: (A, S) an upper bound (QMDP); TO: :func:`observed_transitions` when already built. Every
+    Q: (A, S) an upper bound (QMDP); TO: :func:`observed_transitions` when already built (None:
+    built here, and Q returned as it is if the deadline passes meanwhile). Every
     iterate stays an upper bound (the operator is monotone and QMDP dominates its fixed point),
     so stopping at the deadline is safe.
     """
     A, S = R.shape
-    TO = observed_transitions(T, O) if TO is None else TO
+    TO = observed_transitions(T, O, deadline) if TO is None else TO
+    if TO is None:
+        return Q
     Z = TO.shape[0] // (A * S)
     for _ in range(100_000):
         M = (TO @ Q.T).reshape(A, Z, S, A)           # [a, z, s, a'] = Σ_s' T O Q[a', s']

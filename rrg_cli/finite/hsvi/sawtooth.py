@@ -72,7 +72,7 @@ def _listed_terms(x, xbits, supp, n, P, pbits, pidx, pn, gap, order, start, base
 
 @numba.njit(cache=True, nogil=True)
 def _sawtooth_kernel(X, xbits, P, pbits, pidx, pn, gap, C, cmin, out):  # pragma: no cover - compiled
-    """out[j, a] ← min(out[j, a], the sawtooth terms of every point at x_j) (see :class:`_Upper`).
+    """out[j, a] ← min(out[j, a], the sawtooth terms of every point at x_j) (see :class:`~.upper.UpperBound`).
 
     X (m, S) beliefs, xbits (m, W) their supports; P (k, S) points, pbits (k, W), pidx (k, S)
     with pn (k,) the support indices; gap (k, A) = q_i − Q·b_i; out (m, A) holds Q·x_j on entry.
@@ -165,7 +165,7 @@ def _indexed_sawtooth_kernel(X, xbits, P, pbits, pidx, pn, gap, order, start, ou
 
 @numba.njit(cache=True, nogil=True)
 def _prune_kernel(P, pbits, pidx, pn, base, gap, order, start, visit, v, kept):  # pragma: no cover
-    """HSVI2's point pruning (:meth:`_Upper.prune`) without the (k, k) table of pair values.
+    """HSVI2's point pruning (:meth:`~.upper.UpperBound.prune`) without the (k, k) table of pair values.
 
     Visiting the points in ``visit`` order, point i is dropped when some point j kept before it
     bounds its belief as tightly: max_a (base[i, a] + r_j(b_i) min(gap[j, a], 0)) ≤ v[i] when

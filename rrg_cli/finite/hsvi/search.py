@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -69,20 +68,20 @@ class _Search:
         self.A, self.S = A, S
         self.b0 = np.asarray(model.start if start is None else start, float)
         self.threads = opts.thread_count()
-        self.pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
         # each initial bound's iteration gets a tenth of the time (every iterate is a valid bound)
         share = 0.1 * self.timeout
 
         def until():
             return min(time.perf_counter() + share, self.deadline)
 
-        TO = observed_transitions(Ts, Os)
         Q = qmdp_upper(Ts, R, gamma, deadline=until())
-        Q = fib_upper(Ts, Os, R, gamma, Q, deadline=until(), TO=TO)
+        TO = observed_transitions(Ts, Os, until())  # None when out of time: no FIB, no corner sweeps
+        if TO is not None:
+            Q = fib_upper(Ts, Os, R, gamma, Q, deadline=until(), TO=TO)
         self.lower = LowerBound(blind_lower(Ts, R, gamma, until()), np.arange(A))
         self.upper = UpperBound(Q, worst_lower(Ts, R, gamma, deadline=until()) if opts.eps_support else None)
-        self.bk = Backups(Ts, Os, R, gamma, self.pool)
-        self.corners = CornerSweep(Ts, Os, R, gamma) if opts.sweep else None
+        self.bk = Backups(Ts, Os, R, gamma, self.threads)
+        self.corners = CornerSweep(Ts, Os, R, gamma, TO) if opts.sweep and TO is not None else None
         # a lower backup visits every successor of the belief's states and their observations
         # (~2 ns each): a batch level of a big model takes seconds, so it goes in chunks of ~2 %
         row_seconds = 2e-9 * len(self.bk.tt) * len(self.bk.oz) / (A * S)
@@ -405,8 +404,7 @@ class _Search:
             self.stop.set()
             if self.sweeper is not None:
                 self.sweeper.join()
-            if self.pool is not None:
-                self.pool.shutdown()
+            self.bk.close()
         if self.sweep_error:
             raise self.sweep_error[0]
         lo0, up0 = self.root()
