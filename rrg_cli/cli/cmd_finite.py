@@ -66,7 +66,8 @@ def register(app: typer.Typer) -> None:
         # compiled kernels: after the file is known to be good
         from ..finite.hsvi import HSVISolver, simulate, solve_info, write_policy
 
-        policy, r = solve_info(HSVISolver(epsilon=epsilon, timeout=timeout, seed=seed, threads=threads), m)
+        policy, r = solve_info(HSVISolver(epsilon=epsilon, timeout=timeout, seed=seed, threads=threads,
+                                          max_memory=0.5 * max_memory * 1e9), m)
         S, A, Z = m.shape
         out = {"states": S, "actions": A, "observations": Z, "lower": r.lower, "upper": r.upper,
                "seconds": r.seconds, "alpha_vectors": int(len(policy.vectors)), "seed": seed,

@@ -172,3 +172,14 @@ def test_simulated_reward_of_tigers_policy_brackets_its_value():
     # a worse policy (always listen: −1 a step, −20 in all) simulates far below
     listen = simulate(AlphaPolicy(np.zeros((1, 2)), np.zeros(1, np.int64), m.actions), m, 200, seed=4)
     assert abs(listen["mean"] + 20) < 0.1 and listen["ci95"][1] < lo
+
+
+def test_a_memory_cap_on_the_points_keeps_valid_bounds():
+    m = read_pomdp(DATA / "tiger.pomdp")
+    _, res = solve_info(HSVISolver(epsilon=0.0, timeout=1.0, threads=1, max_memory=1.0), m)  # 64 points
+    exact = exact_value_at(exact_values(m.T, m.O, m.R, m.discount), m.start)
+    assert res.upper_bound.max_points == 64 and res.upper_points <= 64
+    assert res.lower - 1e-6 <= exact <= res.upper + 1e-6
+    up = UpperBound(np.full((3, 2), 100.0), max_bytes=1.0)
+    added = sum(up.add(np.array([p, 1 - p]), np.full(3, 90.0 - p), check=False) for p in np.linspace(0.01, 0.99, 100))
+    assert added == 64 and up.k == 64

@@ -59,6 +59,9 @@ class HSVISolver:
     Resources:
       threads: threads for batches of backups and the tree sweeps; None: :func:`free_cores` at
         the start of the solve (1 on a loaded machine).
+      max_memory: bytes the upper bound's belief points may take (None: no limit); past it the
+        solve goes on without adding points (its bounds stay valid, the upper one improves more
+        slowly). ``rrg solve`` gives half of ``--max-memory``.
       warm: compile or load the numba kernels (:func:`~rrg_cli.finite.hsvi.warm_up`) before the
         clock starts, so that ``timeout`` times the search only.
     """
@@ -83,6 +86,7 @@ class HSVISolver:
     corner_lower: bool = False
     max_sweep: int = 20_000
     threads: int | None = None
+    max_memory: float | None = None
     warm: bool = True
 
     def __post_init__(self):

@@ -79,7 +79,8 @@ class _Search:
         if TO is not None:
             Q = fib_upper(Ts, Os, R, gamma, Q, deadline=until(), TO=TO)
         self.lower = LowerBound(blind_lower(Ts, R, gamma, until()), np.arange(A))
-        self.upper = UpperBound(Q, worst_lower(Ts, R, gamma, deadline=until()) if opts.eps_support else None)
+        self.upper = UpperBound(Q, worst_lower(Ts, R, gamma, deadline=until()) if opts.eps_support else None,
+                                opts.max_memory)
         self.bk = Backups(Ts, Os, R, gamma, self.threads)
         self.corners = CornerSweep(Ts, Os, R, gamma, TO) if opts.sweep and TO is not None else None
         # a lower backup visits every successor of the belief's states and their observations
@@ -171,6 +172,9 @@ class _Search:
             with upper.lock:
                 self.counts["pruned_points"] += dropped
                 self.next_upper_prune = max(256, int(1.5 * upper.k))
+                cap = upper.max_points
+                if cap is not None:  # at the cap, again once the points fill it (if pruning freed a tenth)
+                    self.next_upper_prune = min(self.next_upper_prune, cap) if upper.k < 0.9 * cap else 1 << 62
 
     @staticmethod
     def grow_tree(roots: np.ndarray, children, limit: int, depth: int, until: float = np.inf):

@@ -53,15 +53,20 @@ class UpperBound:
     "open right" chosen at e_left is worth −81.6 at e_right, V*(e_right) ≈ +28.4).
     """
 
-    def __init__(self, Q: np.ndarray, floor: np.ndarray | None = None):
+    def __init__(self, Q: np.ndarray, floor: np.ndarray | None = None, max_bytes: float | None = None):
+        """Q (A, S) vectors with Q[a, s] ≥ Q*(e_s, a); floor: the ε-support floor; max_bytes: what
+        the points may take (None: no limit): past it no point is added (fewer points still
+        bound V*), so a long solve of a big model stays within ``rrg solve --max-memory``."""
         self.Q = np.atleast_2d(np.asarray(Q, float)).copy()
         A, S = self.Q.shape
+        # a point: its belief (8·S bytes) and support list (4·S), ×3 while its buffers double
+        self.max_points = None if max_bytes is None else max(64, int(max_bytes // (3 * 12 * S)))
         self.floor = None if floor is None else np.asarray(floor, float).reshape(A, S)
         self._penalties()
         cap = 64
         self.P = np.zeros((cap, S))
         self.bits = np.zeros((cap, (S + 63) // 64), np.uint64)
-        self.idx = np.zeros((cap, S), np.int64)
+        self.idx = np.zeros((cap, S), np.int32)
         self.n = np.zeros(cap, np.int64)
         self.q = np.zeros((cap, A))
         self.qb = np.zeros((cap, A))
@@ -196,6 +201,8 @@ class UpperBound:
             return False
         if check and q.max() >= self.values(b[None])[0] - 1e-12:
             return False  # no tighter than the interpolation already is
+        if self.max_points is not None and self.k >= self.max_points:
+            return False  # the points' memory is spent (pruning frees some)
         if self.k == len(self.P):
             for name in ("P", "bits", "idx", "n", "q", "qb", "key"):
                 arr = getattr(self, name)
