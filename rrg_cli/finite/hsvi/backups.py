@@ -197,6 +197,10 @@ class Backups:
         many threads batches of backups may use (a pool of its own, :meth:`close` ends it)."""
         self.Ts, Os = as_csr(T), as_csr(O)
         self.TT = tuple(t.T.tocsr() for t in self.Ts)        # b T_a as T_aᵀ b
+        # small models also keep T dense: a scipy product costs ~30 µs of overhead, a third of
+        # Tiger's solve, against a few µs for a dense (S,) × (S, S) one
+        A, S = len(self.Ts), self.Ts[0].shape[0]
+        self.Td = np.stack([t.toarray() for t in self.Ts]) if A * S * S <= 1 << 20 else None
         self.R, self.gamma = np.ascontiguousarray(R, float), gamma
         self.Ot = np.ascontiguousarray(np.stack([o.toarray().T for o in Os]))  # (A, Z, S')
         self.A, self.Z = len(Os), Os[0].shape[1]
@@ -213,6 +217,8 @@ class Backups:
 
     def successors(self, a: int, B: np.ndarray) -> np.ndarray:
         """B T_a for the rows of B (m, S) → (m, S)."""
+        if self.Td is not None:
+            return B @ self.Td[a]
         return np.asarray(self.TT[a] @ B.T).T
 
     def lower_backups(self, B: np.ndarray, lower: LowerBound, threads: bool = True):
@@ -321,7 +327,8 @@ class Backups:
 
     def children(self, b: np.ndarray):
         """(A, Z, S) unnormalised children and their (A, Z) probabilities."""
-        P = np.stack([t @ b for t in self.TT])[:, None, :] * self.Ot
+        succ = b @ self.Td if self.Td is not None else np.stack([t @ b for t in self.TT])  # (A, S)
+        P = succ[:, None, :] * self.Ot
         return P, P.sum(-1)
 
     def evaluate(self, b, lower: LowerBound, upper: UpperBound):
