@@ -85,6 +85,10 @@ class POMDP:
     def __setattr__(self, name, value):
         raise AttributeError("a POMDP is immutable")
 
+    def __reduce__(self):  # pickle and copy through the constructor (attributes cannot be set)
+        return (POMDP, (self.states, self.actions, self.observations, self.Ts, self.Os, self.R, self.discount,
+                        self.start, self.R_full, self.meta))
+
     @property
     def shape(self) -> tuple[int, int, int]:
         return len(self.states), len(self.actions), len(self.observations)

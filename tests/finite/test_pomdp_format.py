@@ -142,3 +142,14 @@ def test_the_memory_limit_is_configurable():
         parse_pomdp(text, max_bytes=int(0.5e9))
     m = parse_pomdp(text, max_bytes=int(3e9))
     assert m.nnz[0] == 2 * 2_000 ** 2
+
+
+def test_a_model_pickles_and_copies_and_stays_immutable():
+    import copy
+    import pickle
+
+    m = read_pomdp(DATA / "forms.pomdp")
+    for again in (pickle.loads(pickle.dumps(m)), copy.deepcopy(m)):
+        assert again.same_as(m) and again.meta == m.meta
+    with pytest.raises(AttributeError):
+        m.discount = 0.1
