@@ -55,12 +55,12 @@ def register(app: typer.Typer) -> None:
                                                     help="simulate the policy N times and report its mean discounted reward"),
                   json: bool = typer.Option(False, "--json")) -> None:
         """Solve any .pomdp file with HSVI."""
-        from ..core.errors import ModelError
         from ..finite.pomdp_format import read_pomdp, require_discounted
 
-        if policy_out is not None and policy_out.suffix.lower() not in (".policy", ".xml", ".h5", ".hdf5"):
-            raise ModelError(f"--policy-out {policy_out}: unknown policy file type {policy_out.suffix!r}; "
-                             f"name it .policy (SARSOP XML) or .h5.")
+        if policy_out is not None:
+            from ..finite.hsvi.policy import check_policy_path
+
+            check_policy_path(policy_out)
         m = read_pomdp(file, max_bytes=int(max_memory * 1e9))
         require_discounted(m, str(file))
         # compiled kernels: after the file is known to be good

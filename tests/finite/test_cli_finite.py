@@ -104,10 +104,11 @@ def test_solve_writes_the_policy_and_simulates_it(tmp_path, capsys):
     (["--policy-out", "p.txt"], ".policy (SARSOP XML) or .h5"),
     (["--threads", "0"], "--threads"),
     (["--max-memory", "0.1"], "--max-memory"),
+    (["--policy-out", "{big}/p.policy"], "cannot be written"),   # under a file, not a folder
 ])
 def test_solve_option_errors_are_one_sentence(tmp_path, capsys, argv, words):
     big = tmp_path / "big.pomdp"
     big.write_text("discount: 0.95\nstates: 3000\nactions: 2\nobservations: 2\nT: * uniform\nO: * uniform\n")
-    code, out, err = run(["solve", str(big), *argv, "--json"], capsys)
+    code, out, err = run(["solve", str(big), *[a.replace("{big}", str(big)) for a in argv], "--json"], capsys)
     assert code != 0 and out == "" and "Traceback" not in err
     assert words in err and err.strip().endswith(".")

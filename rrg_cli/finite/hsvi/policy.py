@@ -40,8 +40,11 @@ class AlphaPolicy:
 def _atomic_write(path: Path, write) -> Path:
     """write(tmp_path) into a temporary file of this process beside ``path``, then os.replace."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot be written ({exc.strerror}); choose a folder you can write to.") from None
     os.close(fd)
     try:
         write(tmp)
@@ -51,6 +54,20 @@ def _atomic_write(path: Path, write) -> Path:
             os.unlink(tmp)
         raise
     return path
+
+
+POLICY_SUFFIXES = (".policy", ".xml", ".h5", ".hdf5")
+
+
+def check_policy_path(path: Path) -> None:
+    """Raise ModelError unless ``path`` names a policy file type and a folder that can be written
+    (checked before a solve, so that a long solve is not lost to a typo)."""
+    path = Path(path)
+    if path.suffix.lower() not in POLICY_SUFFIXES:
+        raise ModelError(f"{path}: unknown policy file type {path.suffix!r}; name it .policy (SARSOP XML) or .h5.")
+    folder = next((p for p in path.absolute().parents if p.exists()), None)
+    if folder is None or not folder.is_dir() or not os.access(folder, os.W_OK):
+        raise ModelError(f"{path}: cannot be written (no writable folder {folder}); choose a folder you can write to.")
 
 
 def write_policy(policy: AlphaPolicy, path: Path, model_name: str = "") -> Path:
