@@ -11,18 +11,23 @@ import numpy as np
 class LowerBound:
     """Γ: (n, S) alpha vectors and their actions; max_α α·b is a lower bound on V*.
 
-    The vectors live in the first n rows of a buffer that doubles when full: trials add a
-    vector at almost every backup, and copying all of Γ each time cost a sixth of the box's run.
-    Safe to share between threads (the trials and the sweeps): changes take ``lock``, and
-    nothing a reader may still hold (a view of the first n rows, ``Vt``) is written in place.
+    The vectors live in the first n rows of a buffer that doubles when full, and as the first n
+    columns of a second one (S, capacity) for the backup kernel: trials add a vector at almost
+    every backup, and copying all of Γ each time had cost a sixth of the box's run (rows) and
+    a ninth of RockSample[5,7]'s (columns). Safe to share between threads (the trials and the
+    sweeps): changes take ``lock``, and nothing a reader may still hold (a view of the first n
+    rows or columns) is written in place.
     """
 
     def __init__(self, vectors: np.ndarray, actions: np.ndarray):
-        self._buf = np.array(vectors, float)
-        self._act = np.array(actions)
-        self._n = len(self._buf)
-        self._Vt = None
+        self._set(np.array(vectors, float), np.array(actions), len(vectors))
         self.lock = threading.RLock()
+
+    def _set(self, V: np.ndarray, act: np.ndarray, n: int) -> None:
+        """New buffers holding the n rows of V (capacity len(V)) and their actions."""
+        self._buf, self._act, self._n = V, act, n
+        self._cols = np.empty((V.shape[1], len(V)))
+        self._cols[:, :n] = V[:n].T
 
     @property
     def V(self) -> np.ndarray:
@@ -38,11 +43,15 @@ class LowerBound:
 
     @property
     def Vt(self) -> np.ndarray:
-        """(S, n) the vectors as contiguous columns (for the backup kernel), cached until Γ changes."""
+        """(S, n) the vectors as columns (for the backup kernel; a view: valid until Γ changes)."""
         with self.lock:
-            if self._Vt is None:
-                self._Vt = np.ascontiguousarray(self.V.T)
-            return self._Vt
+            return self._cols[:, : self._n]
+
+    def columns(self) -> tuple[np.ndarray, int]:
+        """(C, n): the column buffer (S, capacity), whose first n columns are the vectors, and n
+        (columns past n may be written by another thread meanwhile; the first n are not)."""
+        with self.lock:
+            return self._cols, self._n
 
     def vectors(self) -> tuple[np.ndarray, np.ndarray]:
         """(V, act) taken together (the sweeps' thread may add a vector between two reads)."""
@@ -63,13 +72,13 @@ class LowerBound:
                 k = int(keep.sum())
                 buf, act = np.empty_like(self._buf), np.empty_like(self._act)
                 buf[:k], act[:k] = self.V[keep], self.act[keep]
-                self._buf, self._act, self._n = buf, act, k
+                self._set(buf, act, k)
             if self._n == len(self._buf):
-                self._buf = np.concatenate([self._buf, np.empty_like(self._buf)])
-                self._act = np.concatenate([self._act, np.empty_like(self._act)])
+                self._set(np.concatenate([self._buf, np.empty_like(self._buf)]),
+                          np.concatenate([self._act, np.empty_like(self._act)]), self._n)
             self._buf[self._n], self._act[self._n] = alpha, action
+            self._cols[:, self._n] = alpha
             self._n += 1
-            self._Vt = None
 
     def prune(self, witnesses: np.ndarray) -> None:
         """Keep the vectors that are best at some witness belief (m, S) (HSVI2's passive pruning).
@@ -79,9 +88,7 @@ class LowerBound:
         """
         with self.lock:
             best = np.unique((witnesses @ self.V.T).argmax(1))
-            self._buf, self._act = self.V[best], self.act[best]
-            self._n = len(best)
-            self._Vt = None
+            self._set(self.V[best], self.act[best], len(best))
 
 
 @numba.njit(cache=True)

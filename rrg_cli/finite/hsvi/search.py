@@ -153,7 +153,7 @@ class _Search:
             self.counts["batch_backups"] += len(B)
         if len(self.lower.V) > 4 * self.A and not self.out_of_time():
             # the batch adds many vectors: keep those best somewhere reached
-            self.lower.prune(np.vstack([np.vstack(levels), self.upper.points()]))
+            self.lower.prune(np.vstack([np.vstack(levels), self.witnesses()]))
         self.batch_clock += time.perf_counter() - t
         gained = self.root()[0] > lo_before + 1e-9
         self.batch_share = self.opts.batch if gained else self.batch_share / 2
@@ -311,6 +311,12 @@ class _Search:
         self.inline_clock += time.perf_counter() - t
         self.inline_share = 0.5 if cut else self.inline_share / 2
 
+    def witnesses(self, most: int = 2000) -> np.ndarray:
+        """The beliefs Γ's pruning keeps vectors for: the last ``most`` beliefs the trials
+        visited and the last ``most`` upper points (all ~8,000 points of a long RockSample[5,7]
+        solve made each pruning a (10⁴ × S) × (S × 10³) product, a tenth of the run)."""
+        return np.vstack([np.asarray(self.trail[-most:]), self.upper.points()[-most:]])
+
     # -- trials ----------------------------------------------------------------------------
     def update(self, b, ev=None, lo=None, up=None):
         """Back up both bounds at b (lo, up: the bounds there, when known); returns the upper
@@ -326,7 +332,7 @@ class _Search:
         self.counts["backups"] += 1
         self.prune_points()
         if self.counts["backups"] % self.opts.prune_every == 0 and len(lower.V) > 4 * self.A:
-            lower.prune(np.vstack([np.asarray(self.trail[-2000:]), upper.points()]))
+            lower.prune(self.witnesses())
         return q
 
     def trial(self, lo0: float, up0: float) -> list:

@@ -51,7 +51,9 @@ def warm_up() -> None:
             up.prune()
     low = LowerBound(np.zeros((1, 2)), np.zeros(1, np.int64))
     low.add(np.ones(2), 0)
-    bk.lower_backups(B, low, threads=False)
+    bk.lower_backups(B, low, threads=False)   # Γ's columns fill their buffer: contiguous
+    low.add(np.array([2.0, 0.0]), 1)
+    bk.lower_backups(B, low, threads=False)   # and with room left: strided
     _WARM = True
 
 
