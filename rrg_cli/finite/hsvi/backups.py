@@ -112,12 +112,15 @@ def _upper_q_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Q, pbits, P, pidx, 
 
 
 @numba.njit(cache=True, nogil=True)
-def _lower_backup_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Vt, n, alpha, act, value, lb):  # pragma: no cover
+def _lower_backup_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Vt, n, V, alpha, act, value, lb):  # pragma: no cover
     """Point-based backups of Γ at every row of B (m, S), exploiting sparse beliefs, T and O.
 
     tptr/tt/tp: T's nonzeros per (a, s) (:func:`_flat_rows`), R (A, S); optr/oz/op: O's
     nonzeros per (a, s') (:func:`_flat_rows`); Vt (S, ≥ n) the vectors as its first n columns (the
-    whole buffer is passed: contiguous, it compiles to faster loads than a strided view). For b = B[j],
+    whole buffer is passed: contiguous, it compiles to faster loads than a strided view), V the
+    same vectors as rows (≥ n, S): the scores read columns over supp c_a, the new vector reads the
+    chosen vectors' rows from end to end (by columns, a cache miss a state: 60 % of the kernel's
+    time at 12,545 states). For b = B[j],
     c_a = b T_a, the child (a, z) scores Σ_s' c_a(s') O[a, s', z] α_i(s') are accumulated over
     supp c_a only (a score row is cleared when its z is first reached); with α_{a,z} the best
     vector of each child (vector 0 where P(z | b, a) = 0: any choice keeps a lower bound),
@@ -168,7 +171,7 @@ def _lower_backup_kernel(B, tptr, tt, tp, R, gamma, optr, oz, op, Vt, n, alpha, 
             for t in range(S):
                 w = 0.0
                 for e in range(optr[a, t], optr[a, t + 1]):
-                    w += op[e] * Vt[t, best[oz[e]]]
+                    w += op[e] * V[best[oz[e]], t]
                 W[t] = w
             v = 0.0
             for s in range(S):
@@ -231,11 +234,11 @@ class Backups:
         m, S = B.shape
         alpha, act = np.empty((m, S)), np.zeros(m, np.int64)
         value, lb = np.empty(m), np.empty((m, self.A, self.Z))
-        Vt, n = lower.columns()
+        Vt, n, V = lower.columns()
 
         def rows(lo, hi):
             _lower_backup_kernel(B[lo:hi], self.tptr, self.tt, self.tp, self.R, float(self.gamma), self.optr,
-                                 self.oz, self.op, Vt, n, alpha[lo:hi], act[lo:hi], value[lo:hi], lb[lo:hi])
+                                 self.oz, self.op, Vt, n, V, alpha[lo:hi], act[lo:hi], value[lo:hi], lb[lo:hi])
 
         workers = self.workers if threads and self.pool is not None else 1
         if m < 16 or workers == 1:  # a thread hand-off costs more than a few beliefs' backups

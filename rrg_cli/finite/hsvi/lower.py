@@ -47,11 +47,12 @@ class LowerBound:
         with self.lock:
             return self._cols[:, : self._n]
 
-    def columns(self) -> tuple[np.ndarray, int]:
-        """(C, n): the column buffer (S, capacity), whose first n columns are the vectors, and n
-        (columns past n may be written by another thread meanwhile; the first n are not)."""
+    def columns(self) -> tuple[np.ndarray, int, np.ndarray]:
+        """(C, n, V): the column buffer (S, capacity), whose first n columns are the vectors, n,
+        and the row buffer (capacity, S) likewise (past n, another thread may write meanwhile;
+        the first n are not written)."""
         with self.lock:
-            return self._cols, self._n
+            return self._cols, self._n, self._buf
 
     def vectors(self) -> tuple[np.ndarray, np.ndarray]:
         """(V, act) taken together (the sweeps' thread may add a vector between two reads)."""
