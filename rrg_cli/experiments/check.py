@@ -94,6 +94,35 @@ def region_grid(sigma) -> GridSpec:
     return GridSpec(shape=REGION_SHAPE, spacing=tuple(float(s) for s in spacing))
 
 
+@dataclass(frozen=True)
+class Region:
+    """The preset's 95 % region around e₀: ``grid`` (:func:`region_grid`), its cells as poses
+    relative to e₀ (m, 3), which lie ``inside`` the ellipsoid (m,) bool, and the
+    :data:`FEASIBLE_SAMPLES` absolute estimates (k, 3) inside it at which F_τ is asked."""
+
+    grid: GridSpec
+    cells: np.ndarray
+    inside: np.ndarray
+    estimates: np.ndarray
+
+
+def region(cfg: ObjectConfig, level: str) -> Region:
+    """The 95 % region of ``cfg``'s ``level`` preset around its resting pose."""
+    preset = cfg.preset(level)
+    e0 = np.asarray(cfg.resting_pose, float)
+    grid = region_grid(preset.sigma)
+    cells = pose.rel(e0, grid_poses(grid, e0))
+    inside = sufficiency.region_cells(cells, preset.sigma, CHI2_3_95)
+    estimates = grid_poses(grid, e0)[np.flatnonzero(inside)]
+    estimates = estimates[np.linspace(0, len(estimates) - 1, FEASIBLE_SAMPLES).round().astype(int)]
+    return Region(grid, cells, inside, estimates)
+
+
+def feasible_fraction(robot: Robot, wrt: WRTConfig, estimates: np.ndarray) -> float:
+    """Fraction of the estimates (k, 3) at which the arm can run ``wrt`` (F_τ, App. B.2)."""
+    return float(np.mean([feasible(robot, wrt, e).ok for e in estimates]))
+
+
 def start_clearance(model: ObjectModel, wrt: WRTConfig, cells: np.ndarray) -> float:
     """Least signed distance (m) from the object of the open hand at waypoint 0, over the
     object's relative poses ``cells`` (m, 3)."""
@@ -152,12 +181,9 @@ def check_object(cfg: ObjectConfig, level: str = "high", robot: Robot | None = N
     model = object_model(cfg)
     preset = cfg.preset(level)
     e0 = np.asarray(cfg.resting_pose, float)
-    grid = region_grid(preset.sigma)
-    cells = pose.rel(e0, grid_poses(grid, e0))
-    inside = sufficiency.region_cells(cells, preset.sigma, CHI2_3_95)
+    reg = region(cfg, level)
+    grid, cells, inside, estimates = reg.grid, reg.cells, reg.inside, reg.estimates
     centre = len(cells) // 2
-    estimates = grid_poses(grid, e0)[np.flatnonzero(inside)]
-    estimates = estimates[np.linspace(0, len(estimates) - 1, FEASIBLE_SAMPLES).round().astype(int)]
     candidates = pose.rel(e0, grid_poses(preset.grid, e0))
     candidates = candidates[sufficiency.region_cells(candidates, preset.sigma, CHI2_3_95)]
 
@@ -172,7 +198,7 @@ def check_object(cfg: ObjectConfig, level: str = "high", robot: Robot | None = N
         c = WRTCheck(
             name=wrt.name, kind=wrt.kind, touches=bool(touched[centre]),
             touch_fraction=float(touched[inside].mean()), feasible=bool(here.ok), feasible_reason=here.reason,
-            feasible_fraction=float(np.mean([feasible(robot, wrt, e).ok for e in estimates])),
+            feasible_fraction=feasible_fraction(robot, wrt, estimates),
             start_clearance=start_clearance(model, wrt, cells[inside]),
             informs=[d.name for d in alone if d.informed and d.tolerance is not None and len(mine)],
             waypoints=waypoint_matrices(wrt.waypoints), stop=np.asarray(table.stop_pose[centre], float),

@@ -1,0 +1,392 @@
+"""``rrg wrts suggest``: info WRTs from near-parallel face pairs, a sweep, and optionally a goal
+grasp the user names (§3.10.4, App. B.1.1), judged with the checks of ``rrg check``.
+
+1. Antipodal pairs on the mesh (:mod:`..geometry.face_pairs`) that the open BarrettHand can
+   close across (:func:`..geometry.grasp_frame.max_width`) and whose closing axis is within
+   :data:`MAX_TILT` of horizontal (fingers under an object cannot be placed), merged into
+   sites; the :data:`MAX_SITES` best supported, spread over the face pairs.
+2. Per site, approaches from above, at 45° and from the sides, with F3 on either face
+   (:mod:`..wrt.grasp_wrts`). A candidate is kept when its start is clear of the object over
+   the preset's whole 95 % region (the start is raised until it is), the fingers land on the
+   two faces in the noise-free simulation at the nominal pose, and the arm can run it there
+   (F_τ(e₀), App. B.2).
+3. Each kept candidate: the fraction of the region where F_τ holds (``rrg check``'s samples)
+   and the H = 1 expected information (:mod:`..wrt.information`) on a coarse grid over the
+   preset's extent. Its score is information × feasible fraction: what it is expected to tell
+   the planner, counting nothing where the arm cannot run it.
+4. The ``count`` best, the best of each face pair first (so they inform different
+   directions), then by score without near-duplicates.
+
+The sweep goes along y across the region at the lowest height that touches the object (§3.10.4:
+"sweeps horizontally across the entire workspace"). The goal grasp (only when asked) closes
+across the narrowest chord through the named point.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core.errors import ConfigError, InfeasibleError
+from ..core.object_config import ObjectConfig, RequiredContact, WRTConfig
+from ..core.planner_config import load_planner
+from ..geometry import face_pairs as fp
+from ..geometry.grasp_frame import approach_directions, max_width
+from ..robot.feasibility import feasible
+from ..robot.wam import Robot
+from ..wrt import grasp_wrts as gw
+from ..wrt import sufficiency
+from ..wrt.information import expected_information, score_grid
+from ..wrt.precompute import object_model
+from .check import CHI2_3_95, feasible_fraction, nominal_contacts, region, start_clearance
+
+SAMPLES = 2000  # surface points cast for antipodal partners
+MIN_WIDTH = 0.01  # m: thinner walls are not grasped across
+MAX_TILT = np.radians(30.0)  # the closing axis within this of horizontal
+SITE_RADIUS = 0.03  # m: pairs this close (same axis) are one site
+MAX_SITES = 12
+APPROACH_ANGLES = (0.0, np.pi / 4, -np.pi / 4, np.pi / 2, -np.pi / 2)  # 0: from above (grasp_frame)
+START_HEIGHTS = (0.08, 0.12, 0.16, 0.2, 0.25, 0.3)  # m above the move-in point, lowest clear one
+START_MARGIN = 0.02  # m the open hand at the start keeps from the object anywhere in the region
+DUPLICATE_DISTANCE = 0.03  # m between grasp palms, and
+DUPLICATE_ANGLE = np.radians(30.0)  # between approaches, below which two grasps are one
+SWEEP_HEIGHTS = (0.06, 0.04, 0.08, 0.1, 0.03)  # m, tried in order
+SWEEP_MARGIN = 0.05  # m the sweep runs past the region and the object on each side
+SWEEP_HALF_SPANS = (0.2, 0.16)  # m, shorter sweeps tried when the arm cannot reach the whole width
+
+
+@dataclass
+class Suggestion:
+    """One suggested WRT with what it was judged on."""
+
+    wrt: WRTConfig
+    comment: str
+    faces: list[dict] = field(default_factory=list)  # [{"label", "normal"}] for face-pair grasps
+    width: float | None = None
+    gain: float = 0.0  # nats, H = 1 expected information at e₀
+    std: list[float] = field(default_factory=list)  # expected posterior σ x, y (m), θ (1 cm ≡ 0.1 rad)
+    feasible_fraction: float = 0.0
+    start_clearance: float = 0.0
+    contacts: list[dict] = field(default_factory=list)  # the goal only: its required contacts
+
+    @property
+    def score(self) -> float:
+        return self.gain * self.feasible_fraction
+
+
+@dataclass
+class SuggestReport:
+    object: str
+    uncertainty: str
+    pairs: int  # sampled antipodal pairs the hand can span
+    sites: int
+    candidates: int  # grasps built
+    kept: int  # that passed start, landing and F_τ(e₀)
+    suggested: list[Suggestion]
+    dimensions: list[sufficiency.DimensionVerdict]  # §3.10.4 of the goal + the suggested WRTs
+    seconds: float = 0.0
+    written: str | None = None
+    replaced: list[str] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class GoalRequest:
+    """A goal grasp to build: the grasp centre and approach direction, object frame."""
+
+    point: tuple[float, float, float]
+    approach: tuple[float, float, float]
+
+
+class _Judge:
+    """What every candidate is checked with: the object model, the arm, the region, the grid."""
+
+    def __init__(self, cfg: ObjectConfig, level: str, robot: Robot | None):
+        self.cfg, self.level = cfg, level
+        self.model = object_model(cfg)
+        self.robot = robot or Robot.load()
+        self.region = region(cfg, level)
+        self.cells = self.region.cells[self.region.inside]
+        self.e0 = np.asarray(cfg.resting_pose, float)
+        preset = cfg.preset(level)
+        self.sigma = preset.sigma
+        self.grid = score_grid(preset.grid)
+        self.clustering = load_planner().clustering
+
+    def started(self, name: str, kind: str, poses: np.ndarray, open_angle: float, close: bool = True):
+        """The WRT with the lowest start of START_HEIGHTS clear of the region, or None."""
+        for h in START_HEIGHTS:
+            wrt = gw.wrt_from_poses(name, kind, gw.with_start(poses, h), open_angle, close)
+            clear = start_clearance(self.model, wrt, self.cells)
+            if clear >= START_MARGIN:
+                return wrt, clear
+        return None
+
+    def runnable(self, wrt: WRTConfig) -> bool:
+        return bool(feasible(self.robot, wrt, self.e0).ok)
+
+    def score(self, s: Suggestion) -> Suggestion:
+        s.feasible_fraction = feasible_fraction(self.robot, s.wrt, self.region.estimates)
+        info = expected_information(self.model, s.wrt, self.sigma, self.grid, self.clustering)
+        s.gain, s.std = info.gain, [float(v) for v in info.std]
+        return s
+
+
+def spanned_pairs(judge: _Judge, seed: int) -> fp.FacePairs:
+    """The sampled antipodal pairs the open hand can span, closing axis near horizontal."""
+    mesh = judge.model.scene.mesh
+    pts, tri = fp.sample_surface(mesh, SAMPLES, np.random.default_rng(seed))
+    pairs = fp.antipodal_pairs(judge.model.scene, pts, tri, MIN_WIDTH, max_width(judge.model.hand))
+    return fp.keep(pairs, np.abs(pairs.normal[:, 2]) <= np.sin(MAX_TILT))
+
+
+def spread_sites(sites: list[fp.GraspSite], limit: int) -> list[fp.GraspSite]:
+    """Up to ``limit`` sites taken in turn from each face pair (best supported first)."""
+    groups: dict[tuple[int, int], list[fp.GraspSite]] = {}
+    for s in sites:
+        groups.setdefault((s.face_a, s.face_b), []).append(s)
+    out, depth = [], 0
+    while len(out) < limit and any(len(g) > depth for g in groups.values()):
+        out += [g[depth] for g in groups.values() if len(g) > depth][: limit - len(out)]
+        depth += 1
+    return out
+
+
+def _face(mesh, label: int) -> dict:
+    return {"label": int(label), "normal": [round(float(v), 3) for v in fp.face_normal(mesh, label)]}
+
+
+def info_candidates(judge: _Judge, sites: list[fp.GraspSite]) -> tuple[list[Suggestion], int]:
+    """Every grasp of the sites that passes start, landing and F_τ(e₀). -> (kept, built)."""
+    scene, hand, mesh = judge.model.scene, judge.model.hand, judge.model.scene.mesh
+    kept, built, seen = [], 0, []
+    for site in sites:
+        for a in approach_directions(site.axis, APPROACH_ANGLES):
+            for sign in (1.0, -1.0):
+                g = gw.site_grasp(scene, hand, site, a, sign)
+                if g is None:
+                    continue
+                poses, op = g
+                key = (poses[-1, :3, 3], a)
+                if any(np.linalg.norm(key[0] - p) < 1e-3 and float(key[1] @ q) > 0.999 and s_ == sign
+                       for p, q, s_ in seen):
+                    continue
+                seen.append((key[0], key[1], sign))
+                built += 1
+                started = judge.started("candidate", "info", poses, op.open_angle)
+                if started is None:
+                    continue
+                wrt, clear = started
+                if not gw.lands_on_faces(gw.nominal_table(scene, hand, wrt), sign * site.axis):
+                    continue
+                if not judge.runnable(wrt):
+                    continue
+                where = "from above" if abs(a[2]) > 0.9 else ("from the side" if abs(a[2]) < 0.1 else "at 45° down")
+                comment = (f"across faces {site.face_a} and {site.face_b} ({site.width * 100:.1f} cm apart, closing "
+                           f"axis {np.round(site.axis, 2).tolist()}), approach {where} "
+                           f"{np.round(a, 2).tolist()}, F3 on face {site.face_a if sign > 0 else site.face_b}")
+                kept.append(Suggestion(wrt, comment, faces=[_face(mesh, site.face_a), _face(mesh, site.face_b)],
+                                       width=site.width, start_clearance=clear))
+    return kept, built
+
+
+def _approach(wrt: WRTConfig) -> np.ndarray:
+    """Unit direction of a WRT's last move. -> (3,)"""
+    d = np.asarray(wrt.waypoints[-1].xyz) - np.asarray(wrt.waypoints[-2].xyz)
+    return d / max(np.linalg.norm(d), 1e-9)
+
+
+def same_grasp(a: WRTConfig, b: WRTConfig) -> bool:
+    """Do two WRTs end within DUPLICATE_DISTANCE of each other, moving within DUPLICATE_ANGLE?"""
+    gap = np.linalg.norm(np.asarray(a.waypoints[-1].xyz) - np.asarray(b.waypoints[-1].xyz))
+    return bool(gap < DUPLICATE_DISTANCE and float(_approach(a) @ _approach(b)) > np.cos(DUPLICATE_ANGLE))
+
+
+def choose(scored: list[Suggestion], count: int, keep: list[WRTConfig] = ()) -> list[Suggestion]:
+    """The ``count`` best by score: the best of each face pair first, then the rest, skipping
+    grasps that repeat (:func:`same_grasp`) one already chosen or one of ``keep`` (the WRTs
+    the object keeps, such as its goal: a copy of it adds little)."""
+    ranked = sorted((s for s in scored if s.score > 0), key=lambda s: -s.score)
+    out: list[Suggestion] = []
+
+    def duplicate(s):
+        return any(same_grasp(s.wrt, o) for o in [*keep, *(o.wrt for o in out)])
+
+    pairs_done = set()
+    for s in ranked:
+        pair = tuple(sorted(f["label"] for f in s.faces))
+        if pair not in pairs_done and len(out) < count and not duplicate(s):
+            out.append(s)
+            pairs_done.add(pair)
+    for s in ranked:
+        if len(out) >= count:
+            break
+        if s not in out and not duplicate(s):
+            out.append(s)
+    return sorted(out, key=lambda s: -s.score)
+
+
+def sweep_suggestion(judge: _Judge, name: str) -> Suggestion | None:
+    """The best-scoring sweep along ±y at the lowest SWEEP_HEIGHTS that touches the object at
+    the nominal pose and that the arm can run there."""
+    mesh = judge.model.scene.mesh
+    lo, hi = mesh.bounds
+    wide = float(np.sqrt(CHI2_3_95) * judge.sigma[1] + max(abs(lo[1]), abs(hi[1])) + SWEEP_MARGIN)
+    best = None
+    for direction in (-1.0, 1.0):
+        found = None
+        # the whole region and the object, or as much of it as the arm reaches; through the
+        # object's origin (what it turns about) or else the middle of its extent along x
+        spans = sorted({round(min(wide, h), 3) for h in (wide, *SWEEP_HALF_SPANS)}, reverse=True)
+        for half, x in ((half, x) for half in spans for x in (0.0, round(float(0.5 * (lo[0] + hi[0])), 3))):
+            if found:
+                break
+            for h in (h for h in SWEEP_HEIGHTS if h < 0.8 * hi[2]):
+                started = judge.started(name, "sweep", gw.sweep_poses(h, half, x, direction), 1.5, close=False)
+                if started is None:
+                    continue
+                wrt, clear = started
+                table = gw.nominal_table(judge.model.scene, judge.model.hand, wrt)
+                if (np.asarray(table.sensor[0]) >= 0).any() and judge.runnable(wrt):
+                    found = (wrt, clear, h, half)
+                    break
+        if found is None:
+            continue
+        wrt, clear, h, half = found
+        s = judge.score(Suggestion(wrt, f"sweep along {'-' if direction < 0 else '+'}y at {h:.2f} m across "
+                                        f"±{half:.2f} m (the {judge.level}-uncertainty 95 % region is "
+                                        f"±{wide - SWEEP_MARGIN:.2f} m with the object), fingers closed",
+                                   start_clearance=clear))
+        if best is None or s.score > best.score:
+            best = s
+    return best
+
+
+def goal_suggestion(judge: _Judge, request: GoalRequest, name: str) -> Suggestion:
+    """The goal grasp around the named point; InfeasibleError naming the option if there is none."""
+    scene, hand = judge.model.scene, judge.model.hand
+    point = np.asarray(request.point, float)
+    approach = np.asarray(request.approach, float)
+    g = gw.point_grasp(scene, hand, point, approach)
+    if g is None:
+        raise InfeasibleError(f"--goal-point {','.join(f'{v:g}' for v in request.point)}: no chord of the object through "
+                              f"that point, perpendicular to the approach, fits the open hand; give the centre of the "
+                              f"part to grasp (e.g. a point on a handle's axis), object frame, metres.")
+    poses, op, thumb, width = g
+    started = judge.started(name, "goal", poses, op.open_angle)
+    if started is None:
+        raise InfeasibleError("--goal-approach: no start above the approach is clear of the object over the 95 % "
+                              "region; approach from another direction.")
+    wrt, clear = started
+    table = gw.nominal_table(scene, hand, wrt)
+    held = [k for k in range(hand.n_fingers) if table.contact_point[0, 1 + k] >= 0 and table.sensor[0, 1 + k] >= 0]
+    if int(table.contact_point[0, 0]) >= 0 or len(held) < 2:
+        raise InfeasibleError(f"--goal-approach: coming along {request.approach} the hand "
+                              f"{'meets the object before the grasp' if table.contact_point[0, 0] >= 0 else 'closes on fewer than two fingers'} "
+                              f"at the nominal pose; approach from another direction or move --goal-point.")
+    if not judge.runnable(wrt):
+        raise InfeasibleError(f"--goal-approach {','.join(f'{v:g}' for v in request.approach)}: the arm cannot run "
+                              f"the grasp at the resting pose ({feasible(judge.robot, wrt, judge.e0).reason}); "
+                              f"approach from another direction (the arm stands at -x).")
+    contacts = []
+    for k in held:
+        f = hand.config.fingers[k].name
+        contacts.append(RequiredContact(
+            sensors=[f"{f}_prox_pad", f"{f}_dist_pad", f"{f}_tip"],
+            near=tuple(round(float(v), 3) for v in table.contact_pos[0, 1 + k]), radius=0.04,
+            normal=tuple(round(float(v), 3) for v in table.contact_nrm[0, 1 + k])).model_dump(mode="json"))
+    comment = (f"goal grasp around {list(request.point)} coming along {list(request.approach)}: closes across the "
+               f"{width * 100:.1f} cm chord along {np.round(thumb, 2).tolist()}")
+    s = judge.score(Suggestion(wrt, comment, width=width, start_clearance=clear, contacts=contacts))
+    return s
+
+
+def _name(base: str, taken: set[str]) -> str:
+    i = 1
+    while f"{base}{i}" in taken:
+        i += 1
+    taken.add(f"{base}{i}")
+    return f"{base}{i}"
+
+
+def suggest(cfg: ObjectConfig, count: int = 3, seed: int = 0, level: str = "high", goal: GoalRequest | None = None,
+            replace_info: bool = False, robot: Robot | None = None) -> SuggestReport:
+    """Suggest ``count`` info WRTs, a sweep and (if ``goal``) a goal WRT for ``cfg``."""
+    t0 = time.perf_counter()
+    judge = _Judge(cfg, level, robot)
+    pairs = spanned_pairs(judge, seed)
+    if len(pairs) == 0:
+        raise ConfigError(f"{cfg.path}: field 'mesh': no pair of nearly parallel faces (within "
+                          f"{np.degrees(fp.PAIR_TOLERANCE):.0f}°, closing axis within {np.degrees(MAX_TILT):.0f}° of "
+                          f"horizontal) lies within the open hand's {max_width(judge.model.hand) * 100:.0f} cm; write "
+                          f"the info WRTs by hand (docs/objects.md) or check the mesh's units and scale.")
+    sites = spread_sites(fp.grasp_sites(pairs, SITE_RADIUS), MAX_SITES)
+    kept, built = info_candidates(judge, sites)
+    taken = {w.name for w in cfg.wrts if not (replace_info and w.kind in ("info", "sweep"))}
+    stays = [w for w in cfg.wrts if w.kind not in ("info", "sweep") or not replace_info]
+    chosen = choose([judge.score(s) for s in kept], count, stays)
+    for s in chosen:
+        s.wrt = s.wrt.model_copy(update={"name": _name("info_s", taken)})
+    sweep = sweep_suggestion(judge, _name("sweep_s", taken))
+    out = chosen + ([sweep] if sweep is not None else [])
+    goal_s = goal_suggestion(judge, goal, cfg.goal_wrt.name) if goal is not None else None
+    if goal_s is not None:
+        out.append(goal_s)
+    # §3.10.4 with the goal (new or kept) and the suggested WRTs' nominal contacts
+    goal_wrt = goal_s.wrt if goal_s is not None else cfg.goal_wrt
+    contacts = [nominal_contacts(gw.nominal_table(judge.model.scene, judge.model.hand, w), 0)
+                for w in [goal_wrt] + [s.wrt for s in out if s.wrt.kind != "goal"]]
+    preset = cfg.preset(level)
+    from ..wrt.omega import grid_poses
+    from ..core import pose
+
+    cand = pose.rel(judge.e0, grid_poses(preset.grid, judge.e0))
+    cand = cand[sufficiency.region_cells(cand, preset.sigma, CHI2_3_95)]
+    goal_cfg = cfg.goal if goal_s is None else cfg.goal.model_copy(
+        update={"contacts": [RequiredContact(**c) for c in goal_s.contacts]})
+    dims = sufficiency.verdicts(goal_cfg, cand, sufficiency.explained(judge.model.sdf, np.concatenate(contacts), cand))
+    return SuggestReport(cfg.name, level, len(pairs), len(sites), built, len(kept), out, dims,
+                         time.perf_counter() - t0)
+
+
+def report_json(report: SuggestReport) -> dict:
+    """The report as one JSON-able mapping."""
+    return {
+        "object": report.object, "uncertainty": report.uncertainty,
+        "pairs": report.pairs, "sites": report.sites, "candidates": report.candidates, "kept": report.kept,
+        "suggested": [{"name": s.wrt.name, "kind": s.wrt.kind, "faces": s.faces, "width": s.width,
+                       "score": s.score, "information": s.gain, "posterior_std": s.std,
+                       "feasible_fraction": s.feasible_fraction, "start_clearance": s.start_clearance,
+                       "comment": s.comment, "wrt": s.wrt.model_dump(mode="json", exclude_none=True),
+                       **({"contacts": s.contacts} if s.contacts else {})} for s in report.suggested],
+        "dimensions": [vars(d) for d in report.dimensions],
+        "written": report.written, "replaced": report.replaced, "seconds": report.seconds,
+    }
+
+
+def _comment(s: Suggestion) -> str:
+    head = (f"Suggested by 'rrg wrts suggest' (score {s.score:.2f}: {s.gain:.2f} nats expected at e0 x "
+            f"{s.feasible_fraction:.0%} feasible over the 95 % region):")
+    return f"{head}\n{s.comment}."
+
+
+def write_suggestions(cfg: ObjectConfig, report: SuggestReport, replace_info: bool = False) -> None:
+    """Append the report's WRTs to ``cfg``'s YAML (a suggested goal replaces the goal WRT and
+    the goal's contacts); with ``replace_info`` drop the info and sweep WRTs first. Sets
+    ``report.written`` and ``report.replaced``; the old file stays as ``object.yaml.bak``."""
+    from ..core.configio import load_model
+    from ..core.wrt_yaml import edit_wrts, goal_contacts_lines, write_object_yaml
+
+    path = cfg.path
+    remove = {w.name for w in cfg.wrts if w.kind in ("info", "sweep")} if replace_info else set()
+    dump = lambda w: w.model_dump(mode="json", exclude_none=True)  # noqa: E731
+    add = [(dump(s.wrt), _comment(s)) for s in report.suggested if s.wrt.kind != "goal"]
+    goals = [s for s in report.suggested if s.wrt.kind == "goal"]
+    replace = {cfg.goal_wrt.name: (dump(goals[0].wrt), _comment(goals[0]))} if goals else {}
+    text = edit_wrts(path.read_text(encoding="utf-8"), str(path), add, remove, replace)
+    if goals:
+        text = goal_contacts_lines(text, goals[0].contacts, "Contacts of the suggested goal grasp at the nominal "
+                                                            "pose ('rrg wrts suggest')")
+    write_object_yaml(path, text, lambda tmp: load_model(tmp, ObjectConfig, folder=str(path.parent.resolve())))
+    report.written, report.replaced = str(path), sorted(remove)
