@@ -7,9 +7,9 @@ grasp the user names (§3.10.4, App. B.1.1), judged with the checks of ``rrg che
    sites; the :data:`MAX_SITES` best supported, spread over the face pairs.
 2. Per site, approaches from above, at 45° and from the sides, with F3 on either face
    (:mod:`..wrt.grasp_wrts`). A candidate is kept when its start is clear of the object over
-   the preset's whole 95 % region (the start is raised until it is), the fingers land on the
-   two faces in the noise-free simulation at the nominal pose, and the arm can run it there
-   (F_τ(e₀), App. B.2).
+   the preset's whole 95 % region and the arm can run it at the nominal pose (F_τ(e₀),
+   App. B.2; the start is raised until both hold), and the fingers land on the two faces in
+   the noise-free simulation at the nominal pose.
 3. Each kept candidate: the fraction of the region where F_τ holds (``rrg check``'s samples)
    and the H = 1 expected information (:mod:`..wrt.information`) on a coarse grid over the
    preset's extent. Its score is information × feasible fraction: what it is expected to tell
@@ -49,6 +49,7 @@ SITE_RADIUS = 0.03  # m: pairs this close (same axis) are one site
 MAX_SITES = 12
 APPROACH_ANGLES = (0.0, np.pi / 4, -np.pi / 4, np.pi / 2, -np.pi / 2)  # 0: from above (grasp_frame)
 START_HEIGHTS = (0.08, 0.12, 0.16, 0.2, 0.25, 0.3)  # m above the move-in point, lowest clear one
+MOVES = (None, 0.06, 0.03)  # m of the last move in, tried in turn (None: from the tips 2 cm short)
 START_MARGIN = 0.02  # m the open hand at the start keeps from the object anywhere in the region
 DUPLICATE_DISTANCE = 0.03  # m between grasp palms, and
 DUPLICATE_ANGLE = np.radians(30.0)  # between approaches, below which two grasps are one
@@ -115,15 +116,17 @@ class _Judge:
         self.clustering = load_planner().clustering
 
     def started(self, name: str, kind: str, poses: np.ndarray, open_angle: float, close: bool = True):
-        """The WRT with the lowest start of START_HEIGHTS clear of the region, or None."""
+        """The WRT with the lowest start of START_HEIGHTS that is clear of the object over the
+        region (App. B.1.1) and that the arm can run at e₀, or None. -> (WRT, clearance m)."""
         for h in START_HEIGHTS:
             wrt = gw.wrt_from_poses(name, kind, gw.with_start(poses, h), open_angle, close)
             clear = start_clearance(self.model, wrt, self.cells)
-            if clear >= START_MARGIN:
+            if clear >= START_MARGIN and self.runnable(wrt):
                 return wrt, clear
         return None
 
     def runnable(self, wrt: WRTConfig) -> bool:
+        """F_τ(e₀): the arm can run the WRT at the resting pose (App. B.2)."""
         return bool(feasible(self.robot, wrt, self.e0).ok)
 
     def score(self, s: Suggestion) -> Suggestion:
@@ -167,20 +170,21 @@ def info_candidates(judge: _Judge, sites: list[fp.GraspSite]) -> tuple[list[Sugg
                 g = gw.site_grasp(scene, hand, site, a, sign)
                 if g is None:
                     continue
-                poses, op = g
-                key = (poses[-1, :3, 3], a)
+                key = (g[0][-1, :3, 3], a)
                 if any(np.linalg.norm(key[0] - p) < 1e-3 and float(key[1] @ q) > 0.999 and s_ == sign
                        for p, q, s_ in seen):
                     continue
                 seen.append((key[0], key[1], sign))
                 built += 1
-                started = judge.started("candidate", "info", poses, op.open_angle)
+                for move in MOVES:
+                    poses, op = gw.site_grasp(scene, hand, site, a, sign, move) if move else g
+                    started = judge.started("candidate", "info", poses, op.open_angle)
+                    if started is not None:
+                        break
                 if started is None:
                     continue
                 wrt, clear = started
                 if not gw.lands_on_faces(gw.nominal_table(scene, hand, wrt), sign * site.axis):
-                    continue
-                if not judge.runnable(wrt):
                     continue
                 where = "from above" if abs(a[2]) > 0.9 else ("from the side" if abs(a[2]) < 0.1 else "at 45° down")
                 comment = (f"across faces {site.face_a} and {site.face_b} ({site.width * 100:.1f} cm apart, closing "
@@ -248,7 +252,7 @@ def sweep_suggestion(judge: _Judge, name: str) -> Suggestion | None:
                     continue
                 wrt, clear = started
                 table = gw.nominal_table(judge.model.scene, judge.model.hand, wrt)
-                if (np.asarray(table.sensor[0]) >= 0).any() and judge.runnable(wrt):
+                if (np.asarray(table.sensor[0]) >= 0).any():
                     found = (wrt, clear, h, half)
                     break
         if found is None:
@@ -269,6 +273,11 @@ def goal_suggestion(judge: _Judge, request: GoalRequest, name: str) -> Suggestio
     point = np.asarray(request.point, float)
     approach = np.asarray(request.approach, float)
     g = gw.point_grasp(scene, hand, point, approach)
+    if g is not None:  # the longest move in the arm can run
+        for move in MOVES:
+            g = gw.point_grasp(scene, hand, point, approach, move) if move else g
+            if judge.started(name, "goal", g[0], g[1].open_angle) is not None:
+                break
     if g is None:
         raise InfeasibleError(f"--goal-point {','.join(f'{v:g}' for v in request.point)}: no chord of the object through "
                               f"that point, perpendicular to the approach, fits the open hand; give the centre of the "
@@ -276,8 +285,11 @@ def goal_suggestion(judge: _Judge, request: GoalRequest, name: str) -> Suggestio
     poses, op, thumb, width = g
     started = judge.started(name, "goal", poses, op.open_angle)
     if started is None:
-        raise InfeasibleError("--goal-approach: no start above the approach is clear of the object over the 95 % "
-                              "region; approach from another direction.")
+        last = gw.wrt_from_poses(name, "goal", gw.with_start(poses, START_HEIGHTS[-1]), op.open_angle)
+        raise InfeasibleError(f"--goal-approach {','.join(f'{v:g}' for v in request.approach)}: no start above the "
+                              f"approach is both clear of the object over the 95 % region and runnable by the arm at "
+                              f"the resting pose ({feasible(judge.robot, last, judge.e0).reason}); approach from "
+                              f"another direction (the arm stands at -x) or move --goal-point.")
     wrt, clear = started
     table = gw.nominal_table(scene, hand, wrt)
     held = [k for k in range(hand.n_fingers) if table.contact_point[0, 1 + k] >= 0 and table.sensor[0, 1 + k] >= 0]
@@ -285,10 +297,6 @@ def goal_suggestion(judge: _Judge, request: GoalRequest, name: str) -> Suggestio
         raise InfeasibleError(f"--goal-approach: coming along {request.approach} the hand "
                               f"{'meets the object before the grasp' if table.contact_point[0, 0] >= 0 else 'closes on fewer than two fingers'} "
                               f"at the nominal pose; approach from another direction or move --goal-point.")
-    if not judge.runnable(wrt):
-        raise InfeasibleError(f"--goal-approach {','.join(f'{v:g}' for v in request.approach)}: the arm cannot run "
-                              f"the grasp at the resting pose ({feasible(judge.robot, wrt, judge.e0).reason}); "
-                              f"approach from another direction (the arm stands at -x).")
     contacts = []
     for k in held:
         f = hand.config.fingers[k].name

@@ -43,17 +43,20 @@ def near_surface(scene: ObjectScene, point: np.ndarray, approach: np.ndarray, re
 
 
 def grasp_poses(scene: ObjectScene, centre: np.ndarray, approach: np.ndarray, thumb: np.ndarray,
-                op: Opening) -> np.ndarray | None:
+                op: Opening, move: float | None = None) -> np.ndarray | None:
     """Palm poses (2, 4, 4) — the move-in point and the grasp — for closing across the part at
     ``centre`` coming along ``approach`` with F3 towards ``thumb``; None if the approach line
-    through the centre misses the object."""
+    through the centre misses the object. The move in is ``move`` m long (default: from the
+    fingertips TIP_SHORT before the part; shorter ones come down with the part between the
+    opened fingers, which a far reach across the table may need)."""
     a = np.asarray(approach, float) / np.linalg.norm(approach)
     s = near_surface(scene, centre, a)
     if s is None:
         return None
     R = palm_rotation(a, thumb)
     final = s - op.entry * a
-    move = max(op.reach + TIP_SHORT, MIN_MOVE)  # the tips end TIP_SHORT before the near surface
+    if move is None:
+        move = max(op.reach + TIP_SHORT, MIN_MOVE)  # the tips end TIP_SHORT before the near surface
     out = np.tile(np.eye(4), (2, 1, 1))
     out[:, :3, :3] = R
     out[0, :3, 3], out[1, :3, 3] = final - move * a, final
@@ -74,13 +77,13 @@ def wrt_from_poses(name: str, kind: str, poses: np.ndarray, open_angle: float, c
 
 
 def site_grasp(scene: ObjectScene, hand: HandModel, site: GraspSite, approach: np.ndarray,
-               thumb_sign: float) -> tuple[np.ndarray, Opening] | None:
+               thumb_sign: float, move: float | None = None) -> tuple[np.ndarray, Opening] | None:
     """The move-in and grasp poses (2, 4, 4) and the opening for a face-pair site, F3 on face a
     (``thumb_sign`` +1) or face b (-1); None when the hand cannot span it or the line misses."""
     op = opening(hand, site.width)
     if op is None:
         return None
-    poses = grasp_poses(scene, site.centre, approach, thumb_sign * site.axis, op)
+    poses = grasp_poses(scene, site.centre, approach, thumb_sign * site.axis, op, move)
     return None if poses is None else (poses, op)
 
 
@@ -121,7 +124,7 @@ def width_across(scene: ObjectScene, point: np.ndarray, direction: np.ndarray, r
 
 
 def point_grasp(scene: ObjectScene, hand: HandModel, point: np.ndarray, approach: np.ndarray,
-                steps: int = 36) -> tuple[np.ndarray, Opening, np.ndarray, float] | None:
+                move: float | None = None, steps: int = 36) -> tuple[np.ndarray, Opening, np.ndarray, float] | None:
     """A grasp of the part around ``point`` (3,) coming along ``approach`` (3,): F3 and F1/F2
     close across the narrowest chord through the point perpendicular to the approach (searched
     every 180/``steps`` degrees). -> (move-in and grasp poses (2, 4, 4), opening, the thumb
@@ -142,7 +145,7 @@ def point_grasp(scene: ObjectScene, hand: HandModel, point: np.ndarray, approach
     op = opening(hand, w)
     if op is None:
         return None
-    poses = grasp_poses(scene, np.asarray(point, float), a, d, op)
+    poses = grasp_poses(scene, np.asarray(point, float), a, d, op, move)
     return None if poses is None else (poses, op, d, w)
 
 
