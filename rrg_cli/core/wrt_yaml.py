@@ -117,7 +117,7 @@ def goal_contacts_lines(text: str, contacts: list[dict], comment: str) -> str:
             end -= 1
         return "".join(lines[:end] + new + lines[end:])
     stop = key + 1
-    while stop < end and (not lines[stop].strip() or lines[stop].startswith(ind + " ") or lines[stop].startswith(ind + "- ")):
+    while stop < end and (not lines[stop].strip() or lines[stop].startswith((ind + " ", ind + "- "))):
         stop += 1
     while stop > key + 1 and not lines[stop - 1].strip():
         stop -= 1

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..backends.geometric import GeometricBackend
 from ..core import pose
-from ..core.object_config import GridSpec, ObjectConfig, WRTConfig
+from ..core.object_config import GoalConfig, GridSpec, ObjectConfig, WRTConfig
 from ..geometry.hand import hand_points
 from ..geometry.sdf import query
 from ..geometry.sweep import waypoint_matrices
@@ -118,6 +118,24 @@ def region(cfg: ObjectConfig, level: str) -> Region:
     return Region(grid, cells, inside, estimates)
 
 
+def sufficiency_cells(cfg: ObjectConfig, level: str) -> np.ndarray:
+    """The candidate poses of the §3.10.4 test: the ``level`` preset's grid cells inside its
+    95 % region, relative to the resting pose. -> (m, 3)"""
+    preset = cfg.preset(level)
+    e0 = np.asarray(cfg.resting_pose, float)
+    cells = pose.rel(e0, grid_poses(preset.grid, e0))
+    return cells[sufficiency.region_cells(cells, preset.sigma, CHI2_3_95)]
+
+
+def nominal_goal_outcome(cfg: ObjectConfig, model: ObjectModel, wrt: WRTConfig, goal: GoalConfig):
+    """The goal grasp ``wrt`` judged against ``goal`` at the resting pose in the noise-free
+    geometric world. -> GraspOutcome"""
+    e0 = np.asarray(cfg.resting_pose, float)
+    world = GeometricBackend(cfg, seed=0, hand=model.hand)
+    world.reset(e0)
+    return world.lift_and_check(wrt, e0, goal)
+
+
 def feasible_fraction(robot: Robot, wrt: WRTConfig, estimates: np.ndarray) -> float:
     """Fraction of the estimates (k, 3) at which the arm can run ``wrt`` (F_τ, App. B.2)."""
     return float(np.mean([feasible(robot, wrt, e).ok for e in estimates]))
@@ -179,13 +197,11 @@ def check_object(cfg: ObjectConfig, level: str = "high", robot: Robot | None = N
     t0 = time.perf_counter()
     robot = robot or Robot.load()
     model = object_model(cfg)
-    preset = cfg.preset(level)
     e0 = np.asarray(cfg.resting_pose, float)
     reg = region(cfg, level)
     grid, cells, inside, estimates = reg.grid, reg.cells, reg.inside, reg.estimates
     centre = len(cells) // 2
-    candidates = pose.rel(e0, grid_poses(preset.grid, e0))
-    candidates = candidates[sufficiency.region_cells(candidates, preset.sigma, CHI2_3_95)]
+    candidates = sufficiency_cells(cfg, level)
 
     checks, failures, warnings, contacts = [], [], [], []
     for wrt in cfg.wrts:
@@ -214,9 +230,7 @@ def check_object(cfg: ObjectConfig, level: str = "high", robot: Robot | None = N
     dims = sufficiency.verdicts(cfg.goal, candidates, sufficiency.explained(model.sdf, everything, candidates))
     failures += _set_failures(dims, checks)
 
-    world = GeometricBackend(cfg, seed=0, hand=model.hand)
-    world.reset(e0)
-    outcome = world.lift_and_check(cfg.goal_wrt, e0, cfg.goal)
+    outcome = nominal_goal_outcome(cfg, model, cfg.goal_wrt, cfg.goal)
     if not outcome.success:
         failures.append(Failure(cfg.goal_wrt.name, "goal", f"the goal grasp at the nominal pose ends '{outcome.outcome}' "
                                 f"in the geometric world (contacts: {', '.join(outcome.contacts) or 'none'})",

@@ -14,8 +14,9 @@ grasp the user names (§3.10.4, App. B.1.1), judged with the checks of ``rrg che
    and the H = 1 expected information (:mod:`..wrt.information`) on a coarse grid over the
    preset's extent. Its score is information × feasible fraction: what it is expected to tell
    the planner, counting nothing where the arm cannot run it.
-4. The ``count`` best, the best of each face pair first (so they inform different
-   directions), then by score without near-duplicates.
+4. The ``count`` best of those feasible over at least :data:`MIN_FEASIBLE` of the region, the
+   best of each face pair first (so they inform different directions), then by score without
+   near-duplicates of each other or of the WRTs the object keeps (its goal).
 
 The sweep goes along y across the region at the lowest height that touches the object (§3.10.4:
 "sweeps horizontally across the entire workspace"). The goal grasp (only when asked) closes
@@ -40,10 +41,11 @@ from ..wrt import grasp_wrts as gw
 from ..wrt import sufficiency
 from ..wrt.information import expected_information, score_grid
 from ..wrt.precompute import object_model
-from .check import CHI2_3_95, feasible_fraction, nominal_contacts, region, start_clearance
+from .check import (CHI2_3_95, feasible_fraction, nominal_contacts, nominal_goal_outcome, region, start_clearance,
+                    sufficiency_cells)
 
 SAMPLES = 2000  # surface points cast for antipodal partners
-MIN_WIDTH = 0.01  # m: thinner walls are not grasped across
+MIN_WIDTH = 0.005  # m: thinner walls are not grasped across (a bowl's rim, a ring handle are)
 MAX_TILT = np.radians(30.0)  # the closing axis within this of horizontal
 SITE_RADIUS = 0.03  # m: pairs this close (same axis) are one site
 MAX_SITES = 12
@@ -51,6 +53,7 @@ APPROACH_ANGLES = (0.0, np.pi / 4, -np.pi / 4, np.pi / 2, -np.pi / 2)  # 0: from
 START_HEIGHTS = (0.08, 0.12, 0.16, 0.2, 0.25, 0.3)  # m above the move-in point, lowest clear one
 MOVES = (None, 0.06, 0.03)  # m of the last move in, tried in turn (None: from the tips 2 cm short)
 START_MARGIN = 0.02  # m the open hand at the start keeps from the object anywhere in the region
+MIN_FEASIBLE = 0.25  # an info grasp the arm can run over less of the 95 % region is not suggested
 DUPLICATE_DISTANCE = 0.03  # m between grasp palms, and
 DUPLICATE_ANGLE = np.radians(30.0)  # between approaches, below which two grasps are one
 SWEEP_HEIGHTS = (0.06, 0.04, 0.08, 0.1, 0.03)  # m, tried in order
@@ -211,7 +214,8 @@ def choose(scored: list[Suggestion], count: int, keep: list[WRTConfig] = ()) -> 
     """The ``count`` best by score: the best of each face pair first, then the rest, skipping
     grasps that repeat (:func:`same_grasp`) one already chosen or one of ``keep`` (the WRTs
     the object keeps, such as its goal: a copy of it adds little)."""
-    ranked = sorted((s for s in scored if s.score > 0), key=lambda s: -s.score)
+    usable = [s for s in scored if s.score > 0 and s.feasible_fraction >= MIN_FEASIBLE]
+    ranked = sorted(usable, key=lambda s: -s.score)
     out: list[Suggestion] = []
 
     def duplicate(s):
@@ -246,7 +250,7 @@ def sweep_suggestion(judge: _Judge, name: str) -> Suggestion | None:
         for half, x in ((half, x) for half in spans for x in (0.0, round(float(0.5 * (lo[0] + hi[0])), 3))):
             if found:
                 break
-            for h in (h for h in SWEEP_HEIGHTS if h < 0.8 * hi[2]):
+            for h in SWEEP_HEIGHTS:  # of the palm centre: the pitched hand reaches 4 cm lower
                 started = judge.started(name, "sweep", gw.sweep_poses(h, half, x, direction), 1.5, close=False)
                 if started is None:
                     continue
@@ -272,18 +276,18 @@ def goal_suggestion(judge: _Judge, request: GoalRequest, name: str) -> Suggestio
     scene, hand = judge.model.scene, judge.model.hand
     point = np.asarray(request.point, float)
     approach = np.asarray(request.approach, float)
-    g = gw.point_grasp(scene, hand, point, approach)
-    if g is not None:  # the longest move in the arm can run
-        for move in MOVES:
-            g = gw.point_grasp(scene, hand, point, approach, move) if move else g
-            if judge.started(name, "goal", g[0], g[1].open_angle) is not None:
-                break
+    g, started = gw.point_grasp(scene, hand, point, approach), None
+    for move in MOVES if g is not None else ():  # the longest move in the arm can run
+        g = gw.point_grasp(scene, hand, point, approach, move) if move else g
+        started = judge.started(name, "goal", g[0], g[1].open_angle)
+        if started is not None:
+            break
     if g is None:
-        raise InfeasibleError(f"--goal-point {','.join(f'{v:g}' for v in request.point)}: no chord of the object through "
-                              f"that point, perpendicular to the approach, fits the open hand; give the centre of the "
-                              f"part to grasp (e.g. a point on a handle's axis), object frame, metres.")
+        where = ",".join(f"{v:g}" for v in request.point)
+        raise InfeasibleError(f"--goal-point {where}: no chord of the object through that point, perpendicular to "
+                              f"the approach, fits the open hand; give the centre of the part to grasp (e.g. a point "
+                              f"on a handle's axis), object frame, metres.")
     poses, op, thumb, width = g
-    started = judge.started(name, "goal", poses, op.open_angle)
     if started is None:
         last = gw.wrt_from_poses(name, "goal", gw.with_start(poses, START_HEIGHTS[-1]), op.open_angle)
         raise InfeasibleError(f"--goal-approach {','.join(f'{v:g}' for v in request.approach)}: no start above the "
@@ -294,9 +298,10 @@ def goal_suggestion(judge: _Judge, request: GoalRequest, name: str) -> Suggestio
     table = gw.nominal_table(scene, hand, wrt)
     held = [k for k in range(hand.n_fingers) if table.contact_point[0, 1 + k] >= 0 and table.sensor[0, 1 + k] >= 0]
     if int(table.contact_point[0, 0]) >= 0 or len(held) < 2:
-        raise InfeasibleError(f"--goal-approach: coming along {request.approach} the hand "
-                              f"{'meets the object before the grasp' if table.contact_point[0, 0] >= 0 else 'closes on fewer than two fingers'} "
-                              f"at the nominal pose; approach from another direction or move --goal-point.")
+        early = table.contact_point[0, 0] >= 0
+        what = "meets the object before the grasp" if early else "closes fewer than two fingers on it"
+        raise InfeasibleError(f"--goal-approach: coming along {list(request.approach)} the hand {what} at the nominal "
+                              f"pose; approach from another direction or move --goal-point.")
     contacts = []
     for k in held:
         f = hand.config.fingers[k].name
@@ -304,10 +309,15 @@ def goal_suggestion(judge: _Judge, request: GoalRequest, name: str) -> Suggestio
             sensors=[f"{f}_prox_pad", f"{f}_dist_pad", f"{f}_tip"],
             near=tuple(round(float(v), 3) for v in table.contact_pos[0, 1 + k]), radius=0.04,
             normal=tuple(round(float(v), 3) for v in table.contact_nrm[0, 1 + k])).model_dump(mode="json"))
+    goal = judge.cfg.goal.model_copy(update={"contacts": [RequiredContact(**c) for c in contacts]})
+    outcome = nominal_goal_outcome(judge.cfg, judge.model, wrt, goal)
+    if not outcome.success:
+        raise InfeasibleError(f"--goal-point: the grasp there ends '{outcome.outcome}' at the nominal pose in the "
+                              f"geometric world; move --goal-point onto the part's centre or approach from another "
+                              f"direction.")
     comment = (f"goal grasp around {list(request.point)} coming along {list(request.approach)}: closes across the "
                f"{width * 100:.1f} cm chord along {np.round(thumb, 2).tolist()}")
-    s = judge.score(Suggestion(wrt, comment, width=width, start_clearance=clear, contacts=contacts))
-    return s
+    return judge.score(Suggestion(wrt, comment, width=width, start_clearance=clear, contacts=contacts))
 
 
 def _name(base: str, taken: set[str]) -> str:
@@ -323,6 +333,7 @@ def suggest(cfg: ObjectConfig, count: int = 3, seed: int = 0, level: str = "high
     """Suggest ``count`` info WRTs, a sweep and (if ``goal``) a goal WRT for ``cfg``."""
     t0 = time.perf_counter()
     judge = _Judge(cfg, level, robot)
+    goal_s = goal_suggestion(judge, goal, cfg.goal_wrt.name) if goal is not None else None  # bad input first
     pairs = spanned_pairs(judge, seed)
     if len(pairs) == 0:
         raise ConfigError(f"{cfg.path}: field 'mesh': no pair of nearly parallel faces (within "
@@ -337,23 +348,13 @@ def suggest(cfg: ObjectConfig, count: int = 3, seed: int = 0, level: str = "high
     for s in chosen:
         s.wrt = s.wrt.model_copy(update={"name": _name("info_s", taken)})
     sweep = sweep_suggestion(judge, _name("sweep_s", taken))
-    out = chosen + ([sweep] if sweep is not None else [])
-    goal_s = goal_suggestion(judge, goal, cfg.goal_wrt.name) if goal is not None else None
-    if goal_s is not None:
-        out.append(goal_s)
-    # §3.10.4 with the goal (new or kept) and the suggested WRTs' nominal contacts
-    goal_wrt = goal_s.wrt if goal_s is not None else cfg.goal_wrt
-    contacts = [nominal_contacts(gw.nominal_table(judge.model.scene, judge.model.hand, w), 0)
-                for w in [goal_wrt] + [s.wrt for s in out if s.wrt.kind != "goal"]]
-    preset = cfg.preset(level)
-    from ..wrt.omega import grid_poses
-    from ..core import pose
-
-    cand = pose.rel(judge.e0, grid_poses(preset.grid, judge.e0))
-    cand = cand[sufficiency.region_cells(cand, preset.sigma, CHI2_3_95)]
-    goal_cfg = cfg.goal if goal_s is None else cfg.goal.model_copy(
-        update={"contacts": [RequiredContact(**c) for c in goal_s.contacts]})
-    dims = sufficiency.verdicts(goal_cfg, cand, sufficiency.explained(judge.model.sdf, np.concatenate(contacts), cand))
+    out = chosen + ([sweep] if sweep is not None else []) + ([goal_s] if goal_s is not None else [])
+    # §3.10.4 over the set the YAML will hold: the (new or kept) goal, the WRTs that stay, the suggested
+    final = [w for w in stays if not (goal_s is not None and w.name == cfg.goal_wrt.name)] + [s.wrt for s in out]
+    contacts = np.concatenate([nominal_contacts(gw.nominal_table(judge.model.scene, judge.model.hand, w), 0)
+                               for w in final])
+    cells = sufficiency_cells(cfg, level)
+    dims = sufficiency.verdicts(cfg.goal, cells, sufficiency.explained(judge.model.sdf, contacts, cells))
     return SuggestReport(cfg.name, level, len(pairs), len(sites), built, len(kept), out, dims,
                          time.perf_counter() - t0)
 

@@ -2,9 +2,11 @@
 
 "We constructed information-gain trajectories by finding hand positions that place the
 fingers on nearly parallel pairs of object surfaces." A pair is found as antipodal surface
-points: a point ``a`` on the surface with outward normal ``n``, cast into the object along
-``-n``; the ray leaves the object at ``b``, and the pair counts when the face it leaves by has
-an outward normal within ``tolerance`` of ``-n`` and the width |b - a| lies in the asked range.
+points: a point ``a`` on the surface with outward normal ``n``; a ray cast back towards it
+along ``n`` from ``max_width`` beyond it, on the far side, first meets the object's outermost
+surface across, at ``b``; the pair counts when that face's outward normal is within
+``tolerance`` of ``-n`` and the width |b - a| lies in the asked range (a hollow part is
+spanned outside wall to outside wall, as a hand closing on it from outside would).
 Casting rays rather than matching faces works the same on flat facets and on curved sides,
 and on open scans (a ray that escapes through a hole finds no partner and is dropped).
 
@@ -24,7 +26,7 @@ import trimesh
 from .sweep import ObjectScene
 
 PAIR_TOLERANCE = np.radians(10.0)  # antiparallel within this: "nearly parallel" surfaces
-INSET = 1e-4  # m: rays start this far inside the surface, so they do not hit their own face
+INSET = 1e-4  # m: the back-cast ray runs this far past the width, to meet the point's own face
 
 
 @dataclass(frozen=True)
@@ -86,12 +88,17 @@ def antipodal_pairs(scene: ObjectScene, points: np.ndarray, triangles: np.ndarra
     mesh = scene.mesh
     labels = face_labels(mesh)
     normal = np.asarray(mesh.face_normals, float)[triangles]
-    tri, dist = scene.cast(points - INSET * normal, -normal, np.full(len(points), max_width))
+    # from outside, max_width beyond the point, back towards it: the first surface met is the
+    # outermost one across (what a finger closing from outside touches: a cup's outer wall,
+    # not its inner one); meeting only the point's own face means nothing lies across
+    far = max_width + INSET
+    tri, dist = scene.cast(points - far * normal, normal, np.full(len(points), far))
     hit = tri >= 0
     other = np.zeros_like(normal)
     other[hit] = np.asarray(mesh.face_normals, float)[tri[hit]]
-    width = np.where(hit, dist + INSET, np.inf)
-    ok = hit & (np.einsum("ij,ij->i", other, -normal) >= np.cos(tolerance)) & (width >= min_width) & (width <= max_width)
+    width = np.where(hit, far - dist, 0.0)
+    facing = np.einsum("ij,ij->i", other, -normal) >= np.cos(tolerance)
+    ok = hit & facing & (width >= min_width) & (width <= max_width)
     a = points[ok]
     return FacePairs(a=a, b=a - width[ok, None] * normal[ok], normal=normal[ok], width=width[ok],
                      face_a=labels[triangles[ok]], face_b=labels[tri[ok]])
@@ -150,7 +157,8 @@ def grasp_sites(pairs: FacePairs, radius: float, axis_tolerance: float = PAIR_TO
         free[members] = False
         mean = c[members].mean(0)
         rep = members[np.argmin(((c[members] - mean) ** 2).sum(1))]
-        fa, fb = np.unique(pairs.face_a[members], return_counts=True), np.unique(pairs.face_b[members], return_counts=True)
+        fa = np.unique(pairs.face_a[members], return_counts=True)
+        fb = np.unique(pairs.face_b[members], return_counts=True)
         sites.append(GraspSite(face_a=int(fa[0][np.argmax(fa[1])]), face_b=int(fb[0][np.argmax(fb[1])]),
                                axis=pairs.normal[rep].copy(), centre=c[rep].copy(), width=float(pairs.width[rep]),
                                support=len(members)))

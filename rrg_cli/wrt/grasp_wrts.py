@@ -26,6 +26,7 @@ MIN_MOVE = 0.05  # m: the last move in is at least this long
 LAND_ANGLE = np.radians(35.0)  # a finger lands on a face when its contact normal is this close
 SWEEP_PITCH_RPY = (2.3562, 0.0, 0.0)  # palm leading, pitched 45° down, moving along -y (configs: box)
 F3 = 2  # index of the thumb F3 in configs/hand.yaml (F1, F2 close against it)
+F12_OFFSET = 0.025  # m: F1 and F2 sit this far either side of the palm's y axis (configs/hand.yaml)
 
 
 def _waypoint(T: np.ndarray) -> Waypoint:
@@ -33,24 +34,33 @@ def _waypoint(T: np.ndarray) -> Waypoint:
                     rpy=tuple(round(float(v), 4) for v in matrix_rpy(T[:3, :3])))
 
 
-def near_surface(scene: ObjectScene, point: np.ndarray, approach: np.ndarray, reach: float = 0.5) -> np.ndarray | None:
-    """Where a line along ``approach`` (3,) towards ``point`` (3,) first meets the object
-    (3,), or None if it misses it within ``reach`` m of the point."""
+def near_surface(scene: ObjectScene, point: np.ndarray, approach: np.ndarray, across: np.ndarray,
+                 half_width: float, reach: float = 0.5) -> np.ndarray | None:
+    """Where the part between the fingers first meets a hand coming along ``approach`` (3,)
+    towards ``point`` (3,): lines along the approach through the chord ``point ± half_width ·
+    across`` (3,) and beside it where F1 and F2 close, the earliest hit, on the line through
+    the point. -> (3,), or None if every line misses within ``reach`` m of the point (a hollow
+    part's inside is never what the hand meets first: its rim is)."""
     a = np.asarray(approach, float) / np.linalg.norm(approach)
-    o = np.asarray(point, float) - reach * a
-    tri, t = scene.cast(o[None], a[None], np.array([2 * reach]))
-    return None if tri[0] < 0 else o + float(t[0]) * a
+    y = np.asarray(across, float) / np.linalg.norm(across)
+    x = np.cross(y, a)
+    s, t = np.meshgrid(np.linspace(-half_width, half_width, 5), np.array([-F12_OFFSET, 0.0, F12_OFFSET]))
+    o = np.asarray(point, float) - reach * a + s.reshape(-1, 1) * y + t.reshape(-1, 1) * x
+    tri, dist = scene.cast(o, np.broadcast_to(a, o.shape), np.full(len(o), 2 * reach))
+    if not (tri >= 0).any():
+        return None
+    return np.asarray(point, float) + (float(dist[tri >= 0].min()) - reach) * a
 
 
 def grasp_poses(scene: ObjectScene, centre: np.ndarray, approach: np.ndarray, thumb: np.ndarray,
-                op: Opening, move: float | None = None) -> np.ndarray | None:
+                op: Opening, width: float, move: float | None = None) -> np.ndarray | None:
     """Palm poses (2, 4, 4) — the move-in point and the grasp — for closing across the part at
     ``centre`` coming along ``approach`` with F3 towards ``thumb``; None if the approach line
     through the centre misses the object. The move in is ``move`` m long (default: from the
     fingertips TIP_SHORT before the part; shorter ones come down with the part between the
     opened fingers, which a far reach across the table may need)."""
     a = np.asarray(approach, float) / np.linalg.norm(approach)
-    s = near_surface(scene, centre, a)
+    s = near_surface(scene, centre, a, thumb, 0.5 * width)
     if s is None:
         return None
     R = palm_rotation(a, thumb)
@@ -83,7 +93,7 @@ def site_grasp(scene: ObjectScene, hand: HandModel, site: GraspSite, approach: n
     op = opening(hand, site.width)
     if op is None:
         return None
-    poses = grasp_poses(scene, site.centre, approach, thumb_sign * site.axis, op, move)
+    poses = grasp_poses(scene, site.centre, approach, thumb_sign * site.axis, op, site.width, move)
     return None if poses is None else (poses, op)
 
 
@@ -145,7 +155,7 @@ def point_grasp(scene: ObjectScene, hand: HandModel, point: np.ndarray, approach
     op = opening(hand, w)
     if op is None:
         return None
-    poses = grasp_poses(scene, np.asarray(point, float), a, d, op, move)
+    poses = grasp_poses(scene, np.asarray(point, float), a, d, op, w, move)
     return None if poses is None else (poses, op, d, w)
 
 

@@ -86,3 +86,19 @@ def test_bad_input_is_one_sentence_and_a_nonzero_exit(small_box, capsys):
     assert code != 0 and out == "" and "field 'mesh': no pair of nearly parallel faces" in err
     assert err.count("\n") == 1 and (folder / "object.yaml").read_text() == before
     assert not (folder / "object.yaml.bak").exists()
+
+
+def test_a_named_goal_grasp_replaces_the_goal_and_its_contacts(small_box, capsys):
+    td = small_box.top_down
+    folder = small_box("goalbox", size=(0.05, 0.08, 0.12), wrts=[td("goal", "goal", 0.03, 0.0, 0.16, 0.0)])
+    code, out, err = run(capsys, "--object", str(folder), "--count", "1", "--goal-point", "0,0,0.09",
+                         "--goal-approach", "0,0,-1", "--write", "--json")
+    assert code == 0, err
+    report = json.loads(out)
+    (goal,) = [s for s in report["suggested"] if s["kind"] == "goal"]
+    assert goal["name"] == "goal" and abs(goal["width"] - 0.05) < 1e-3  # across the 5 cm, the narrowest chord
+    cfg = load_object(folder)
+    assert [w.name for w in cfg.wrts if w.kind == "goal"] == ["goal"]
+    assert cfg.goal_wrt.waypoints[-1].xyz[:2] == (0.0, 0.0)
+    assert {tuple(c.sensors) for c in cfg.goal.contacts} >= {("f3_prox_pad", "f3_dist_pad", "f3_tip")}
+    assert check_object(cfg).ok
