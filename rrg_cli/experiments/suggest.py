@@ -18,9 +18,11 @@ grasp the user names (§3.10.4, App. B.1.1), judged with the checks of ``rrg che
    best of each face pair first (so they inform different directions), then by score without
    near-duplicates of each other or of the WRTs the object keeps (its goal).
 
-The sweep goes along y across the region at the lowest height that touches the object (§3.10.4:
-"sweeps horizontally across the entire workspace"). The goal grasp (only when asked) closes
-across the narrowest chord through the named point.
+The sweep goes along ±y across the region and the object (§3.10.4: "sweeps horizontally across
+the entire workspace"), palm pitched 45° down as in the shipped sweeps, at the first palm height
+of :data:`SWEEP_HEIGHTS` that touches the object at the nominal pose and that the arm can run
+(shorter spans when it cannot reach the whole width); the better scoring of the two directions.
+The goal grasp (only when asked) closes across the narrowest chord through the named point.
 """
 
 from __future__ import annotations
