@@ -390,6 +390,10 @@ def write_suggestions(cfg: ObjectConfig, report: SuggestReport, replace_info: bo
     from ..core.wrt_yaml import edit_wrts, goal_contacts_lines, write_object_yaml
 
     path = cfg.path
+    if replace_info and not any(s.wrt.kind == "info" for s in report.suggested):
+        raise InfeasibleError(f"{path}: no info WRT passed the checks ({report.kept} of {report.candidates} grasps "
+                              f"did, none feasible over {MIN_FEASIBLE:.0%} of the region), so --replace-info would "
+                              f"leave none; the file is unchanged: keep the hand-written ones (drop --replace-info).")
     remove = {w.name for w in cfg.wrts if w.kind in ("info", "sweep")} if replace_info else set()
     dump = lambda w: w.model_dump(mode="json", exclude_none=True)  # noqa: E731
     add = [(dump(s.wrt), _comment(s)) for s in report.suggested if s.wrt.kind != "goal"]
