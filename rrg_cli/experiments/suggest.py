@@ -10,13 +10,17 @@ grasp the user names (§3.10.4, App. B.1.1), judged with the checks of ``rrg che
    the preset's whole 95 % region and the arm can run it at the nominal pose (F_τ(e₀),
    App. B.2; the start is raised until both hold), and the fingers land on the two faces in
    the noise-free simulation at the nominal pose.
-3. Each kept candidate: the fraction of the region where F_τ holds (``rrg check``'s samples)
-   and the H = 1 expected information (:mod:`..wrt.information`) on a coarse grid over the
-   preset's extent. Its score is information × feasible fraction: what it is expected to tell
-   the planner, counting nothing where the arm cannot run it.
-4. The ``count`` best of those feasible over at least :data:`MIN_FEASIBLE` of the region, the
-   best of each face pair first (so they inform different directions), then by score without
-   near-duplicates of each other or of the WRTs the object keeps (its goal).
+3. Up to :data:`MAX_SCORED` kept candidates (spread over the face pairs): the fraction of the
+   region where F_τ holds (``rrg check``'s samples) and the H = 1 expected information
+   (:mod:`..wrt.information`) on a coarse grid, per axis: log(prior σ / expected posterior σ)
+   along x, y and θ, summed over the preset's belief and one a fifth as wide
+   (:data:`INFO_LEVELS`). Its score is the sum over the axes × the feasible fraction: what it
+   is expected to tell the planner, nothing where the arm cannot run it.
+4. Up to ``count`` of those feasible over at least :data:`MIN_FEASIBLE` of the region, picked
+   greedily (:func:`choose`): each adds the most to Σ_axes √(information of the set along the
+   axis), counting the WRTs the object keeps and the sweep, so a grasp that tells θ, which the
+   goal and the sweep seldom do, beats one more grasp telling y; no near-duplicates of each
+   other or of the kept WRTs (its goal).
 
 The sweep goes along ±y across the region and the object (§3.10.4: "sweeps horizontally across
 the entire workspace"), palm pitched 45° down as in the shipped sweeps, at the first palm height
@@ -33,10 +37,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.errors import ConfigError, InfeasibleError
-from ..core.object_config import ObjectConfig, RequiredContact, WRTConfig
+from ..core.object_config import GridSpec, ObjectConfig, RequiredContact, WRTConfig
 from ..core.planner_config import load_planner
+from ..core.pose import rpy_matrix
 from ..geometry import face_pairs as fp
 from ..geometry.grasp_frame import approach_directions, max_width
+from ..geometry.hand import hand_points
 from ..robot.feasibility import feasible
 from ..robot.wam import Robot
 from ..wrt import grasp_wrts as gw
@@ -52,6 +58,12 @@ MAX_TILT = np.radians(30.0)  # the closing axis within this of horizontal
 SITE_RADIUS = 0.03  # m: pairs this close (same axis) are one site
 MAX_SITES = 12
 APPROACH_ANGLES = (0.0, np.pi / 4, -np.pi / 4, np.pi / 2, -np.pi / 2)  # 0: from above (grasp_frame)
+YAWS = (0.0, np.pi / 4, -np.pi / 4)  # the hand turned about the approach from closing straight across
+# σ of the beliefs a grasp's information is judged from, as fractions of the preset's: the start
+# and one a fifth as wide (the clustering's second pruning level, §3.8.4), where a grasp that
+# spreads its contacts along the object tells θ once x and y are roughly known
+INFO_LEVELS = (1.0, 0.2)
+MAX_SCORED = 24  # kept grasps whose information is evaluated, spread over the face pairs
 START_HEIGHTS = (0.08, 0.12, 0.16, 0.2, 0.25, 0.3)  # m above the move-in point, lowest clear one
 MOVES = (None, 0.06, 0.03)  # m of the last move in, tried in turn (None: from the tips 2 cm short)
 START_MARGIN = 0.02  # m the open hand at the start keeps from the object anywhere in the region
@@ -71,15 +83,23 @@ class Suggestion:
     comment: str
     faces: list[dict] = field(default_factory=list)  # [{"label", "normal"}] for face-pair grasps
     width: float | None = None
-    gain: float = 0.0  # nats, H = 1 expected information at e₀
+    gain: float = 0.0  # nats, H = 1 expected entropy reduction at e₀
     std: list[float] = field(default_factory=list)  # expected posterior σ x, y (m), θ (1 cm ≡ 0.1 rad)
+    axis_info: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # log(prior σ / expected σ), nats
     feasible_fraction: float = 0.0
+    added: float = 0.0  # what it added to the set's value when picked (:func:`choose`)
     start_clearance: float = 0.0
     contacts: list[dict] = field(default_factory=list)  # the goal only: its required contacts
 
     @property
+    def weighted(self) -> np.ndarray:
+        """Per-axis information × feasible fraction: what it tells over the region, nothing
+        where the arm cannot run it. -> (3,)"""
+        return np.asarray(self.axis_info, float) * self.feasible_fraction
+
+    @property
     def score(self) -> float:
-        return self.gain * self.feasible_fraction
+        return float(self.weighted.sum())
 
 
 @dataclass
@@ -115,9 +135,18 @@ class _Judge:
         self.region = region(cfg, level)
         self.cells = self.region.cells[self.region.inside]
         self.e0 = np.asarray(cfg.resting_pose, float)
+        verts = np.asarray(self.model.scene.mesh.vertices, float)
+        self.top = float(verts[:, 2].max())
+        # how far from the origin any part of the object can come over the region's cells
+        self.reach = float(np.linalg.norm(verts[:, :2], axis=1).max() + np.linalg.norm(self.cells[:, :2], axis=1).max())
         preset = cfg.preset(level)
         self.sigma = preset.sigma
         self.grid = score_grid(preset.grid)
+        # the beliefs the information is judged from: the preset's, and narrower ones on grids
+        # of the same shape scaled alike
+        self.levels = [(tuple(s * f for s in preset.sigma),
+                        GridSpec(shape=self.grid.shape, spacing=tuple(d * f for d in self.grid.spacing)))
+                       for f in INFO_LEVELS]
         self.clustering = load_planner().clustering
 
     def started(self, name: str, kind: str, poses: np.ndarray, open_angle: float, close: bool = True):
@@ -125,19 +154,43 @@ class _Judge:
         region (App. B.1.1) and that the arm can run at e₀, or None. -> (WRT, clearance m)."""
         for h in START_HEIGHTS:
             wrt = gw.wrt_from_poses(name, kind, gw.with_start(poses, h), open_angle, close)
-            clear = start_clearance(self.model, wrt, self.cells)
-            if clear >= START_MARGIN and self.runnable(wrt):
+            if not self.runnable(wrt):
+                continue
+            clear = self.clear_bound(wrt)
+            if clear < START_MARGIN:  # the bound is not enough: the exact clearance
+                clear = start_clearance(self.model, wrt, self.cells)
+            if clear >= START_MARGIN:
                 return wrt, clear
         return None
+
+    def clear_bound(self, wrt: WRTConfig) -> float:
+        """A lower bound (m) on the open hand's distance from the object at the WRT's start,
+        wherever the object is in the region: each hand point is above the object's top, or
+        farther out than its widest reach plus the region's largest shift."""
+        pts = hand_points(self.model.hand, wrt.spread, np.full(self.model.hand.n_fingers, wrt.open_angle))
+        W = gw.waypoint_matrix(wrt.waypoints[0])
+        pts = pts @ W[:3, :3].T + W[:3, 3]
+        above = pts[:, 2] - self.top
+        out = np.linalg.norm(pts[:, :2], axis=1) - self.reach
+        return float(np.maximum(above, out).min())
 
     def runnable(self, wrt: WRTConfig) -> bool:
         """F_τ(e₀): the arm can run the WRT at the resting pose (App. B.2)."""
         return bool(feasible(self.robot, wrt, self.e0).ok)
 
     def score(self, s: Suggestion) -> Suggestion:
+        """``s`` with its feasible fraction over the region and its H = 1 information: the
+        entropy reduction and posterior σ from the preset's belief, and per axis the sum over
+        INFO_LEVELS of log(prior σ / expected posterior σ)."""
         s.feasible_fraction = feasible_fraction(self.robot, s.wrt, self.region.estimates)
-        info = expected_information(self.model, s.wrt, self.sigma, self.grid, self.clustering)
-        s.gain, s.std = info.gain, [float(v) for v in info.std]
+        s.start_clearance = start_clearance(self.model, s.wrt, self.cells)  # exact, not the bound
+        axis = np.zeros(3)
+        for k, (sigma, grid) in enumerate(self.levels):
+            info = expected_information(self.model, s.wrt, sigma, grid, self.clustering)
+            axis += np.maximum(np.log(info.prior_std / np.maximum(info.std, 1e-9)), 0.0)
+            if k == 0:
+                s.gain, s.std = info.gain, [float(v) for v in info.std]
+        s.axis_info = [float(v) for v in axis]
         return s
 
 
@@ -168,36 +221,44 @@ def _face(mesh, label: int) -> dict:
 def info_candidates(judge: _Judge, sites: list[fp.GraspSite]) -> tuple[list[Suggestion], int]:
     """Every grasp of the sites that passes start, landing and F_τ(e₀). -> (kept, built)."""
     scene, hand, mesh = judge.model.scene, judge.model.hand, judge.model.scene.mesh
-    kept, built, seen = [], 0, []
+    kept, built = [], 0
     for site in sites:
-        for a in approach_directions(site.axis, APPROACH_ANGLES):
-            for sign in (1.0, -1.0):
-                g = gw.site_grasp(scene, hand, site, a, sign)
-                if g is None:
-                    continue
-                key = (g[0][-1, :3, 3], a)
-                if any(np.linalg.norm(key[0] - p) < 1e-3 and float(key[1] @ q) > 0.999 and s_ == sign
-                       for p, q, s_ in seen):
-                    continue
-                seen.append((key[0], key[1], sign))
-                built += 1
-                for move in MOVES:
-                    poses, op = gw.site_grasp(scene, hand, site, a, sign, move) if move else g
-                    started = judge.started("candidate", "info", poses, op.open_angle)
-                    if started is not None:
-                        break
-                if started is None:
-                    continue
-                wrt, clear = started
-                if not gw.lands_on_faces(gw.nominal_table(scene, hand, wrt), sign * site.axis):
-                    continue
-                where = "from above" if abs(a[2]) > 0.9 else ("from the side" if abs(a[2]) < 0.1 else "at 45° down")
-                comment = (f"across faces {site.face_a} and {site.face_b} ({site.width * 100:.1f} cm apart, closing "
-                           f"axis {np.round(site.axis, 2).tolist()}), approach {where} "
-                           f"{np.round(a, 2).tolist()}, F3 on face {site.face_a if sign > 0 else site.face_b}")
-                kept.append(Suggestion(wrt, comment, faces=[_face(mesh, site.face_a), _face(mesh, site.face_b)],
-                                       width=site.width, start_clearance=clear))
+        for a, yaw, sign in ((a, yaw, sign) for a in approach_directions(site.axis, APPROACH_ANGLES)
+                             for yaw in YAWS for sign in (1.0, -1.0)):
+            g = gw.site_grasp(scene, hand, site, a, sign, yaw)
+            if g is None:
+                continue
+            built += 1
+            for move in MOVES:
+                poses, op = gw.site_grasp(scene, hand, site, a, sign, yaw, move) if move else g
+                started = judge.started("candidate", "info", poses, op.open_angle)
+                if started is not None:
+                    break
+            if started is None or any(same_grasp(started[0], k.wrt) for k in kept):
+                continue
+            wrt, clear = started
+            if not gw.lands_on_faces(gw.nominal_table(scene, hand, wrt), sign * site.axis):
+                continue
+            where = "from above" if abs(a[2]) > 0.9 else ("from the side" if abs(a[2]) < 0.1 else "at 45° down")
+            turn = f", turned {np.degrees(yaw):+.0f}° about it" if yaw else ""
+            comment = (f"across faces {site.face_a} and {site.face_b} ({site.width * 100:.1f} cm apart, closing "
+                       f"axis {np.round(site.axis, 2).tolist()}), approach {where} "
+                       f"{np.round(a, 2).tolist()}{turn}, F3 on face {site.face_a if sign > 0 else site.face_b}")
+            kept.append(Suggestion(wrt, comment, faces=[_face(mesh, site.face_a), _face(mesh, site.face_b)],
+                                   width=site.width, start_clearance=clear))
     return kept, built
+
+
+def to_score(kept: list[Suggestion], limit: int) -> list[Suggestion]:
+    """Up to ``limit`` of the kept grasps, taken in turn from each face pair (in build order)."""
+    groups: dict[tuple, list[Suggestion]] = {}
+    for s in kept:
+        groups.setdefault(tuple(sorted(f["label"] for f in s.faces)), []).append(s)
+    out, depth = [], 0
+    while len(out) < limit and any(len(g) > depth for g in groups.values()):
+        out += [g[depth] for g in groups.values() if len(g) > depth][: limit - len(out)]
+        depth += 1
+    return out
 
 
 def _approach(wrt: WRTConfig) -> np.ndarray:
@@ -206,35 +267,49 @@ def _approach(wrt: WRTConfig) -> np.ndarray:
     return d / max(np.linalg.norm(d), 1e-9)
 
 
+def _closing(wrt: WRTConfig) -> np.ndarray:
+    """The palm's +y (towards F3) at a WRT's last waypoint. -> (3,)"""
+    return rpy_matrix(wrt.waypoints[-1].rpy)[:, 1]
+
+
 def same_grasp(a: WRTConfig, b: WRTConfig) -> bool:
-    """Do two WRTs end within DUPLICATE_DISTANCE of each other, moving within DUPLICATE_ANGLE?"""
+    """Do two WRTs end within DUPLICATE_DISTANCE of each other, moving and closing (either way
+    along the line: F3 and F1/F2 swapped) within DUPLICATE_ANGLE?"""
     gap = np.linalg.norm(np.asarray(a.waypoints[-1].xyz) - np.asarray(b.waypoints[-1].xyz))
-    return bool(gap < DUPLICATE_DISTANCE and float(_approach(a) @ _approach(b)) > np.cos(DUPLICATE_ANGLE))
+    cos = np.cos(DUPLICATE_ANGLE)
+    return bool(gap < DUPLICATE_DISTANCE and float(_approach(a) @ _approach(b)) > cos
+                and abs(float(_closing(a) @ _closing(b))) > cos)
 
 
-def choose(scored: list[Suggestion], count: int, keep: list[WRTConfig] = ()) -> list[Suggestion]:
-    """The ``count`` best by score: the best of each face pair first, then the rest, skipping
-    grasps that repeat (:func:`same_grasp`) one already chosen or one of ``keep`` (the WRTs
-    the object keeps, such as its goal: a copy of it adds little)."""
+def set_value(info: np.ndarray) -> float:
+    """Σ over x, y, θ of √(information along it) (nats, (3,)): diminishing returns per axis, so
+    that a grasp telling what the set says little about (often θ) outweighs one more about y."""
+    return float(np.sqrt(np.maximum(np.asarray(info, float), 0.0)).sum())
+
+
+def choose(scored: list[Suggestion], count: int, keep: list[WRTConfig] = (), base=(0.0, 0.0, 0.0)) -> list[Suggestion]:
+    """Up to ``count`` grasps picked one at a time, each adding the most :func:`set_value` to the
+    per-axis information of those picked before and of ``base`` (the WRTs the object keeps and
+    the sweep); only grasps feasible over MIN_FEASIBLE of the region, none repeating
+    (:func:`same_grasp`) one picked or one of ``keep`` (its goal: a copy of it adds little).
+    Sets each pick's ``added``; -> the picks in order."""
     usable = [s for s in scored if s.score > 0 and s.feasible_fraction >= MIN_FEASIBLE]
-    ranked = sorted(usable, key=lambda s: -s.score)
     out: list[Suggestion] = []
-
-    def duplicate(s):
-        return any(same_grasp(s.wrt, o) for o in [*keep, *(o.wrt for o in out)])
-
-    pairs_done = set()
-    for s in ranked:
-        pair = tuple(sorted(f["label"] for f in s.faces))
-        if pair not in pairs_done and len(out) < count and not duplicate(s):
-            out.append(s)
-            pairs_done.add(pair)
-    for s in ranked:
-        if len(out) >= count:
+    acc = np.asarray(base, float).copy()
+    while len(out) < count:
+        best, added = None, 1e-9
+        for s in usable:
+            if s in out or any(same_grasp(s.wrt, o) for o in [*keep, *(o.wrt for o in out)]):
+                continue
+            gain = set_value(acc + s.weighted) - set_value(acc)
+            if gain > added:
+                best, added = s, gain
+        if best is None:
             break
-        if s not in out and not duplicate(s):
-            out.append(s)
-    return sorted(out, key=lambda s: -s.score)
+        best.added = added
+        out.append(best)
+        acc += best.weighted
+    return out
 
 
 def sweep_suggestion(judge: _Judge, name: str) -> Suggestion | None:
@@ -346,10 +421,14 @@ def suggest(cfg: ObjectConfig, count: int = 3, seed: int = 0, level: str = "high
     kept, built = info_candidates(judge, sites)
     taken = {w.name for w in cfg.wrts if not (replace_info and w.kind in ("info", "sweep"))}
     stays = [w for w in cfg.wrts if w.kind not in ("info", "sweep") or not replace_info]
-    chosen = choose([judge.score(s) for s in kept], count, stays)
+    sweep = sweep_suggestion(judge, _name("sweep_s", taken))
+    # what the set already tells: the WRTs that stay (the new goal for the old one) and the sweep
+    base_wrts = [w for w in stays if not (goal_s is not None and w.name == cfg.goal_wrt.name)]
+    base = sum((judge.score(Suggestion(w, "")).weighted for w in base_wrts), np.zeros(3))
+    base = base + sum((s.weighted for s in (sweep, goal_s) if s is not None), np.zeros(3))
+    chosen = choose([judge.score(s) for s in to_score(kept, MAX_SCORED)], count, stays, base)
     for s in chosen:
         s.wrt = s.wrt.model_copy(update={"name": _name("info_s", taken)})
-    sweep = sweep_suggestion(judge, _name("sweep_s", taken))
     out = chosen + ([sweep] if sweep is not None else []) + ([goal_s] if goal_s is not None else [])
     # §3.10.4 over the set the YAML will hold: the (new or kept) goal, the WRTs that stay, the suggested
     final = [w for w in stays if not (goal_s is not None and w.name == cfg.goal_wrt.name)] + [s.wrt for s in out]
@@ -367,7 +446,8 @@ def report_json(report: SuggestReport) -> dict:
         "object": report.object, "uncertainty": report.uncertainty,
         "pairs": report.pairs, "sites": report.sites, "candidates": report.candidates, "kept": report.kept,
         "suggested": [{"name": s.wrt.name, "kind": s.wrt.kind, "faces": s.faces, "width": s.width,
-                       "score": s.score, "information": s.gain, "posterior_std": s.std,
+                       "score": s.score, "added": s.added, "information": s.gain, "axis_information": s.axis_info,
+                       "posterior_std": s.std,
                        "feasible_fraction": s.feasible_fraction, "start_clearance": s.start_clearance,
                        "comment": s.comment, "wrt": s.wrt.model_dump(mode="json", exclude_none=True),
                        **({"contacts": s.contacts} if s.contacts else {})} for s in report.suggested],
@@ -377,8 +457,9 @@ def report_json(report: SuggestReport) -> dict:
 
 
 def _comment(s: Suggestion) -> str:
-    head = (f"Suggested by 'rrg wrts suggest' (score {s.score:.2f}: {s.gain:.2f} nats expected at e0 x "
-            f"{s.feasible_fraction:.0%} feasible over the 95 % region):")
+    x, y, t = s.axis_info
+    head = (f"Suggested by 'rrg wrts suggest' (score {s.score:.2f}: expected information x {x:.2f}, y {y:.2f}, "
+            f"theta {t:.2f} nats at e0 x {s.feasible_fraction:.0%} feasible over the 95 % region):")
     return f"{head}\n{s.comment}."
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.object_config import GridSpec, Waypoint, WRTConfig
-from ..core.pose import matrix_rpy
+from ..core.pose import matrix_rpy, rodrigues
 from ..geometry.face_pairs import GraspSite
 from ..geometry.grasp_frame import Opening, opening, palm_rotation
 from ..geometry.hand import HandModel
@@ -27,6 +27,13 @@ LAND_ANGLE = np.radians(35.0)  # a finger lands on a face when its contact norma
 SWEEP_PITCH_RPY = (2.3562, 0.0, 0.0)  # palm leading, pitched 45° down, moving along -y (configs: box)
 F3 = 2  # index of the thumb F3 in configs/hand.yaml (F1, F2 close against it)
 F12_OFFSET = 0.025  # m: F1 and F2 sit this far either side of the palm's y axis (configs/hand.yaml)
+
+
+def waypoint_matrix(w: Waypoint) -> np.ndarray:
+    """The palm pose (4, 4) of one waypoint."""
+    from ..core.pose import rpy_matrix, se3
+
+    return se3(rpy_matrix(w.rpy), w.xyz)
 
 
 def _waypoint(T: np.ndarray) -> Waypoint:
@@ -86,14 +93,24 @@ def wrt_from_poses(name: str, kind: str, poses: np.ndarray, open_angle: float, c
                      open_angle=open_angle)
 
 
-def site_grasp(scene: ObjectScene, hand: HandModel, site: GraspSite, approach: np.ndarray,
-               thumb_sign: float, move: float | None = None) -> tuple[np.ndarray, Opening] | None:
+def turned(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """``v`` (3,) turned by ``angle`` about the unit ``axis`` (3,)."""
+    return rodrigues(np.asarray(axis, float), angle) @ np.asarray(v, float)
+
+
+def site_grasp(scene: ObjectScene, hand: HandModel, site: GraspSite, approach: np.ndarray, thumb_sign: float,
+               yaw: float = 0.0, move: float | None = None) -> tuple[np.ndarray, Opening] | None:
     """The move-in and grasp poses (2, 4, 4) and the opening for a face-pair site, F3 on face a
-    (``thumb_sign`` +1) or face b (-1); None when the hand cannot span it or the line misses."""
-    op = opening(hand, site.width)
+    (``thumb_sign`` +1) or face b (-1), the hand turned ``yaw`` about the approach from closing
+    straight across (turned, F3 and F1/F2 land apart along the part: the thesis's drill grasps
+    spread their tips along the motor so that their offsets tell θ); None when the hand cannot
+    span the slanted chord (width / cos yaw) or the line misses."""
+    width = site.width / np.cos(yaw)
+    op = opening(hand, width)
     if op is None:
         return None
-    poses = grasp_poses(scene, site.centre, approach, thumb_sign * site.axis, op, site.width, move)
+    a = np.asarray(approach, float) / np.linalg.norm(approach)
+    poses = grasp_poses(scene, site.centre, a, turned(thumb_sign * site.axis, a, yaw), op, width, move)
     return None if poses is None else (poses, op)
 
 
