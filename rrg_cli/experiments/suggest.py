@@ -17,10 +17,10 @@ grasp the user names (§3.10.4, App. B.1.1), judged with the checks of ``rrg che
    (:data:`INFO_LEVELS`). Its score is the sum over the axes × the feasible fraction: what it
    is expected to tell the planner, nothing where the arm cannot run it.
 4. Up to ``count`` of those feasible over at least :data:`MIN_FEASIBLE` of the region, picked
-   greedily (:func:`choose`): each adds the most to Σ_axes √(information of the set along the
-   axis), counting the WRTs the object keeps and the sweep, so a grasp that tells θ, which the
-   goal and the sweep seldom do, beats one more grasp telling y; no near-duplicates of each
-   other or of the kept WRTs (its goal).
+   greedily (:func:`choose`), each from a face pair not used yet while one is left: each adds
+   the most to Σ_axes √(information of the set along the axis), counting the WRTs the object
+   keeps and the sweep, so a grasp that tells θ, which the goal and the sweep seldom do, beats
+   one more grasp telling y; no near-duplicates of each other or of the kept WRTs (its goal).
 
 The sweep goes along ±y across the region and the object (§3.10.4: "sweeps horizontally across
 the entire workspace"), palm pitched 45° down as in the shipped sweeps, at the first palm height
@@ -290,20 +290,30 @@ def set_value(info: np.ndarray) -> float:
 def choose(scored: list[Suggestion], count: int, keep: list[WRTConfig] = (), base=(0.0, 0.0, 0.0)) -> list[Suggestion]:
     """Up to ``count`` grasps picked one at a time, each adding the most :func:`set_value` to the
     per-axis information of those picked before and of ``base`` (the WRTs the object keeps and
-    the sweep); only grasps feasible over MIN_FEASIBLE of the region, none repeating
-    (:func:`same_grasp`) one picked or one of ``keep`` (its goal: a copy of it adds little).
-    Sets each pick's ``added``; -> the picks in order."""
+    the sweep), from a face pair not yet used while there is one (different surfaces: a model
+    error on one does not mislead them all); only grasps feasible over MIN_FEASIBLE of the
+    region, none repeating (:func:`same_grasp`) one picked or one of ``keep`` (its goal: a copy
+    of it adds little). Sets each pick's ``added``; -> the picks in order."""
     usable = [s for s in scored if s.score > 0 and s.feasible_fraction >= MIN_FEASIBLE]
     out: list[Suggestion] = []
     acc = np.asarray(base, float).copy()
+
+    def pair(s):
+        return tuple(sorted(f["label"] for f in s.faces))
+
     while len(out) < count:
-        best, added = None, 1e-9
-        for s in usable:
-            if s in out or any(same_grasp(s.wrt, o) for o in [*keep, *(o.wrt for o in out)]):
-                continue
-            gain = set_value(acc + s.weighted) - set_value(acc)
-            if gain > added:
-                best, added = s, gain
+        best = None
+        for fresh in (True, False):
+            added = 1e-9
+            for s in usable:
+                if s in out or (fresh and pair(s) in {pair(o) for o in out}) or any(
+                        same_grasp(s.wrt, o) for o in [*keep, *(o.wrt for o in out)]):
+                    continue
+                gain = set_value(acc + s.weighted) - set_value(acc)
+                if gain > added:
+                    best, added = s, gain
+            if best is not None:
+                break
         if best is None:
             break
         best.added = added
