@@ -60,7 +60,8 @@ def suggest(
                           "to only see the suggestions).")
     cfg = load_object(object_name)
     cfg.preset(uncertainty)
-    from ..experiments.suggest import GoalRequest, report_json, suggest as run, write_suggestions
+    from ..experiments.suggest import GoalRequest, report_json, suggest as run
+    from ..experiments.suggest_write import write_suggestions
 
     goal = GoalRequest(point, approach) if point is not None else None
     with console.status(f"suggesting WRTs for {cfg.name}…") if not json_out else nullcontext():
