@@ -15,8 +15,8 @@ from .output import console, emit_json, progress
 def experiment(
     config: Path = typer.Argument(..., help="An experiment YAML, e.g. configs/experiments/fig4_7.yaml."),
     workers: Optional[int] = typer.Option(None, "--workers", min=1, help=(
-        "Worker processes on this machine (default: what is free now, the cores minus the 1-minute "
-        "load average, at least 1).")),
+        "Worker processes on this machine (default: what is free now, the cores minus the other "
+        "processes' runnable threads, at least 1).")),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help=(
         "Run on the Dask cluster whose scheduler is at this address (tcp://HOST:PORT) instead.")),
     results: Optional[Path] = typer.Option(None, "--results", help=(
@@ -27,7 +27,8 @@ def experiment(
     from ..experiments.config import default_results, load_experiment
     from ..experiments.results import ResultStore
     from ..experiments.summary import summarise
-    from ..experiments.sweep import free_cores, run_experiment
+    from ..core.cores import free_cores
+    from ..experiments.sweep import run_experiment
 
     if scheduler and workers is not None:
         raise ConfigError("--workers is for this machine and --scheduler for a Dask cluster; give one of them.")

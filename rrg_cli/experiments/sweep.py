@@ -42,12 +42,6 @@ class SweepResult:
     keys: list[str]
 
 
-def free_cores() -> int:
-    """Cores this process may use minus those already busy (the 1-minute load), at least 1."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return max(1, cores - round(os.getloadavg()[0]))
-
-
 def keyed_trials(experiment: Experiment, on_precompute: Callable[[str, str], None] | None = None) -> list[Keyed]:
     """Every trial with its key. Precomputes each (object, uncertainty) here, once, so that no
     worker ever computes an Ω artifact, and reads the artifacts' keys for the trial keys."""

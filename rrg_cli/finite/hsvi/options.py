@@ -2,24 +2,10 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
+from ...core.cores import free_cores
 from ...core.errors import ModelError
-
-
-def free_cores() -> int:
-    """The cores this process may use that other processes leave idle: the affinity set minus the
-    1-minute load average (rounded), at least 1."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # not on Linux
-        cores = os.cpu_count() or 1
-    try:
-        load = os.getloadavg()[0]
-    except OSError:
-        load = 0.0
-    return max(1, min(cores, int(round(cores - load))))
 
 
 @dataclass(frozen=True)
