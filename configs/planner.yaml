@@ -33,7 +33,7 @@ search:                          # §3.2, §3.11
   branch_cumulative: 0.5         # on-line pruning of observation branches
   delta: 0.1                     # declare success when P_b(G) > 1 - δ
   max_actions: 10
-  threads: 2                     # the root's branches are valued on this many threads (1: none)
+  threads: auto                  # the root's branches are valued on this many threads (1: none; auto: the cores free now)
   catastrophic: true             # §5.2.1 R_τ: a first touch by an unsensed part of the hand counts as failure
 resolution:                      # §4.2, §5.2.1: the variable-resolution belief (rrg_cli/wrt/resolution.py)
   enabled: true                  # false: the preset's fixed grid throughout (the thesis's choice)

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field
 
 from .configio import Strict, load_model, project_root
+from .cores import free_cores
 
 
 class BeliefParams(Strict):
@@ -54,10 +55,15 @@ class SearchParams(Strict):
     branch_cumulative: float = Field(0.5, gt=0, le=1)
     delta: float = Field(0.1, gt=0, lt=1)
     max_actions: int = Field(10, ge=1)
-    threads: int = Field(2, ge=1, le=64)  # the root's branches are valued in parallel
+    # the root's branches are valued on this many threads; auto: the cores free when a planner is made
+    threads: Literal["auto"] | Annotated[int, Field(ge=1, le=64)] = "auto"
     # §5.2.1 R_τ: the probability that a WRT first touches the object with an unsensed part of
     # the hand (the arm does not stop and shoves the object) counts as failure in its value
     catastrophic: bool = True
+
+    def thread_count(self) -> int:
+        """``threads`` as a number: with auto, the cores other processes leave free now."""
+        return free_cores() if self.threads == "auto" else int(self.threads)
 
 
 class ResolutionParams(Strict):

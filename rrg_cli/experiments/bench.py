@@ -91,7 +91,7 @@ def bench_plan(object_name: str = "powerdrill", level: str = "high", true_offset
         params = params.model_copy(update={"belief": params.belief.model_copy(update={"swept_path": swept_path})})
     model = planning_model(cfg, level, params)
     belief = BeliefGrid.from_preset(cfg, level)
-    out: dict = {"object": cfg.name, "cells": belief.cells, "wrts": len(cfg.wrts), "threads": params.search.threads,
+    out: dict = {"object": cfg.name, "cells": belief.cells, "wrts": len(cfg.wrts), "threads": params.search.thread_count(),
                  "cores": os.cpu_count(), "swept_path": params.belief.swept_path}
     for h, repeats in ((1, 3), (2, 3), (3, 1)):
         seconds = []

@@ -78,7 +78,7 @@ def run_trial_spec(spec: TrialSpec, key: str, threads: int | None = None) -> dic
     ``search.threads`` in this worker (default: the spec's)."""
     t0 = time.perf_counter()
     params = spec.planner_config()
-    threads = threads or params.search.threads
+    threads = threads or params.search.thread_count()
     try:
         return _record(spec, key, threads, *_run(spec, with_search(params, threads=threads)))
     except Exception as exc:  # noqa: BLE001 -- any failure is this trial's, not the sweep's

@@ -202,6 +202,7 @@ class ForwardSearch:
         self.leaf = leaf or model.params.search.leaf
         self.nodes = 0
         self._count = threading.Lock()  # root branches run on several threads
+        self.threads = model.params.search.thread_count()  # once: reading the run queue takes 40 ms
 
     # --- values -------------------------------------------------------------------------
 
@@ -334,7 +335,7 @@ class ForwardSearch:
         jobs = [(shifted, to_world, wrt, br, self.horizon, True) for wrt, kept, shifted, to_world, _ in roots
                 for br in kept]
         # at H = 1 the root's branches are leaves, each too small to pay for a thread hand-off
-        threads = self.model.params.search.threads if self.horizon > 1 and len(jobs) > 1 else 1
+        threads = self.threads if self.horizon > 1 and len(jobs) > 1 else 1
         if threads > 1:
             with ThreadPoolExecutor(threads) as pool:
                 for done in [pool.submit(self.branch_value, *job) for job in jobs]:

@@ -27,3 +27,10 @@ def test_a_neighbour_seen_idle_in_one_read_of_five_still_counts():
 def test_unreadable_text_falls_back_to_the_load_average():
     n = free_cores(lambda: "")
     assert 1 <= n <= _cores()
+
+
+def test_the_planner_threads_auto_is_a_free_core_count_and_a_number_stays_itself():
+    from rrg_cli.core.planner_config import SearchParams
+
+    assert 1 <= SearchParams(threads="auto").thread_count() <= _cores()
+    assert SearchParams(threads=3).thread_count() == 3
