@@ -14,9 +14,10 @@ from __future__ import annotations
 import os
 import re
 import shutil
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+
+from .atomic import atomic_write
 
 import yaml
 
@@ -149,18 +150,15 @@ def write_object_yaml(path: Path, text: str, validate) -> Path:
     """Replace ``path`` with ``text`` atomically, once ``validate(tmp_path)`` accepts it (it raises
     otherwise); the previous file is kept as ``<name>.bak``. -> the backup's path."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
+    backup = path.with_name(path.name + ".bak")
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "w", encoding="utf-8") as f:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
-        validate(Path(tmp))
-        backup = path.with_name(path.name + ".bak")
-        shutil.copy2(path, backup)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        validate(tmp)
+        shutil.copy2(path, backup)  # only once the new text is known good
+
+    atomic_write(path, write)
     return backup

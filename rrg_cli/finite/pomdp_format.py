@@ -270,10 +270,7 @@ class _Parser:
         if len(body) != expected:
             self.fail(line, f"{kw} entry needs {expected} number(s), found {len(body)}")
         if nf == 3:
-            t = body[0]
-            if not _NUM.fullmatch(t):
-                self.numbers(body, lo, line)
-            v = float(t)
+            v = self.number(body, lo, line)
             if not 0.0 <= v <= 1.0:
                 self.bad_probability(line, v)
             if fields[0] is None or fields[1] is None or fields[2] is None:
@@ -295,6 +292,12 @@ class _Parser:
         else:
             tab.rows.append((fields[0], None, ("matrix", vals.reshape(S, n)), self.order, line))
 
+    def number(self, body, lo, line) -> float:
+        """The one number of an entry (``numbers`` names the bad token and its line)."""
+        if not _NUM.fullmatch(body[0]):
+            self.numbers(body, lo, line)
+        return float(body[0])
+
     def bad_probability(self, line, v):
         self.fail(line, f"probability {v:g} is outside [0, 1]; give probabilities in [0, 1] that sum to 1")
 
@@ -306,12 +309,9 @@ class _Parser:
         if len(body) != expected:
             self.fail(line, f"R entry needs {expected} number(s), found {len(body)}")
         if expected == 1:
-            t = body[0]
-            if not _NUM.fullmatch(t):
-                self.numbers(body, lo, line)
-            v = float(t)
+            v = self.number(body, lo, line)
             if v in (np.inf, -np.inf):
-                self.fail(line, f"{t} is too large to be a number of the model")
+                self.fail(line, f"{body[0]} is too large to be a number of the model")
             self.rewards.append((fields, v, self.order, line))
         else:
             self.rewards.append((fields, np.array(self.numbers(body, lo, line)), self.order, line))

@@ -3,13 +3,12 @@
 
 from __future__ import annotations
 
-import os
 import re
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ..core.atomic import atomic_write
 from .pomdp import POMDP
 from .pomdp_format import _ENTRY, _MATRIX_WORDS, _PREAMBLE
 
@@ -67,17 +66,5 @@ def format_pomdp(m: POMDP) -> str:
 
 
 def write_pomdp(m: POMDP, path: Path) -> Path:
-    """Write atomically: a temporary file of this process's own, then ``os.replace`` (two
-    concurrent writers of one path must not share a temporary file)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(format_pomdp(m))
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    """Write atomically (:func:`rrg_cli.core.atomic.atomic_write`)."""
+    return atomic_write(path, lambda tmp: tmp.write_text(format_pomdp(m)))

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ...core.atomic import atomic_write
 from ...core.errors import ModelError
 
 
@@ -38,22 +38,11 @@ class AlphaPolicy:
 
 
 def _atomic_write(path: Path, write) -> Path:
-    """write(tmp_path) into a temporary file of this process beside ``path``, then os.replace."""
-    path = Path(path)
+    """:func:`atomic_write`, a folder that cannot be written being one sentence."""
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+        return atomic_write(path, write)
     except OSError as exc:
         raise ModelError(f"{path}: cannot be written ({exc.strerror}); choose a folder you can write to.") from None
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
 
 
 POLICY_SUFFIXES = (".policy", ".xml", ".h5", ".hdf5")
