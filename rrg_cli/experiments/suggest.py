@@ -202,16 +202,21 @@ def spanned_pairs(judge: _Judge, seed: int) -> fp.FacePairs:
     return fp.keep(pairs, np.abs(pairs.normal[:, 2]) <= np.sin(MAX_TILT))
 
 
-def spread_sites(sites: list[fp.GraspSite], limit: int) -> list[fp.GraspSite]:
-    """Up to ``limit`` sites taken in turn from each face pair (best supported first)."""
-    groups: dict[tuple[int, int], list[fp.GraspSite]] = {}
-    for s in sites:
-        groups.setdefault((s.face_a, s.face_b), []).append(s)
+def round_robin(items: list, group, limit: int) -> list:
+    """Up to ``limit`` of ``items``, taken in turn from each ``group(item)`` (in list order)."""
+    groups: dict = {}
+    for s in items:
+        groups.setdefault(group(s), []).append(s)
     out, depth = [], 0
     while len(out) < limit and any(len(g) > depth for g in groups.values()):
         out += [g[depth] for g in groups.values() if len(g) > depth][: limit - len(out)]
         depth += 1
     return out
+
+
+def spread_sites(sites: list[fp.GraspSite], limit: int) -> list[fp.GraspSite]:
+    """Up to ``limit`` sites taken in turn from each face pair (best supported first)."""
+    return round_robin(sites, lambda s: (s.face_a, s.face_b), limit)
 
 
 def _face(mesh, label: int) -> dict:
@@ -251,14 +256,7 @@ def info_candidates(judge: _Judge, sites: list[fp.GraspSite]) -> tuple[list[Sugg
 
 def to_score(kept: list[Suggestion], limit: int) -> list[Suggestion]:
     """Up to ``limit`` of the kept grasps, taken in turn from each face pair (in build order)."""
-    groups: dict[tuple, list[Suggestion]] = {}
-    for s in kept:
-        groups.setdefault(tuple(sorted(f["label"] for f in s.faces)), []).append(s)
-    out, depth = [], 0
-    while len(out) < limit and any(len(g) > depth for g in groups.values()):
-        out += [g[depth] for g in groups.values() if len(g) > depth][: limit - len(out)]
-        depth += 1
-    return out
+    return round_robin(kept, lambda s: tuple(sorted(f["label"] for f in s.faces)), limit)
 
 
 def _approach(wrt: WRTConfig) -> np.ndarray:
