@@ -10,10 +10,13 @@ goal:                          # Fig. 4-5
   x_tol: 0.015
   y_tol: 0.015
   theta_tol: 0.1
-  contacts:                    # F3 on the +x face, F1 and F2 side by side on the -x face
-    - {sensors: [f3_prox_pad, f3_dist_pad, f3_tip], near: [0.025, 0, 0.15], radius: 0.05, normal: [1, 0, 0]}
-    - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [-0.025, 0.025, 0.15], radius: 0.05, normal: [-1, 0, 0]}
-    - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [-0.025, -0.025, 0.15], radius: 0.05, normal: [-1, 0, 0]}
+  # F3 on the +x face, F1 and F2 side by side on the -x face, each near where the goal grasp
+  # puts its fingertip at the nominal pose (measured: z 0.10–0.11; at z 0.15 the tips were
+  # 4.6 cm from the points, so a 1 cm offset in y failed grasps that held)
+  contacts:
+    - {sensors: [f3_prox_pad, f3_dist_pad, f3_tip], near: [0.025, 0, 0.105], radius: 0.05, normal: [1, 0, 0]}
+    - {sensors: [f1_prox_pad, f1_dist_pad, f1_tip], near: [-0.025, 0.025, 0.105], radius: 0.05, normal: [-1, 0, 0]}
+    - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [-0.025, -0.025, 0.105], radius: 0.05, normal: [-1, 0, 0]}
 wrts:
   # Top-down over the box's top (yaw π/2: F3 on the +x face, F1/F2 on the -x face): the
   # fingers straddle the 5 cm thickness with 1.5 cm to spare on each side (across the 8 cm

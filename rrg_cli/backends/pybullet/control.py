@@ -61,6 +61,17 @@ FINGER_FORCE = 4.0  # N·m of each finger joint servo (proximal and distal alike
 #                     the squeeze of goal grasps of the powerdrill, box, can and Brita
 SQUEEZE = 0.25  # rad a finger is driven past where it stopped: the position error saturates
 #                 its servo at FINGER_FORCE (a firm grip). Chosen
+# The BH8's fingers are driven through worm gears and cannot be backdriven (BH8-series user
+# manual: a finger holds its position when the motor stops). Modelled during the squeeze, where
+# two fingers at FINGER_FORCE push against one: a finger pushed open by more than
+# BACKDRIVE_TOL below the furthest it has closed is held there at WORM_HOLD. Measured (30 goal
+# grasps per object inside the tolerance box, seed 7): without it the box's thumb gives 0.08
+# rad and a finger loses the box (box 15/30, with it 25/30; teabox 10 → 8, wooden bowl
+# 30 → 29, powerdrill 20 → 19, six objects unchanged). Not modelled once the squeeze is over:
+# held through the lift, the wooden bowl's rim pinch fell to 22 of 30 (the lift relies on the
+# servos' torque, as the BH8 does with its motors kept on).
+WORM_HOLD = 40.0  # N·m. Chosen: ten times FINGER_FORCE, beyond what two fingers can push
+BACKDRIVE_TOL = 0.003  # rad. Chosen: a step's servo jitter is below 0.001 rad
 # The BH8's TorqueSwitch (BH8-series user manual, firmware 4.4, Fig. 30: when the proximal link
 # is stopped the clutch breaks away and the distal link closes on alone) is not modelled: the
 # distal joint always follows the proximal target by configs/hand.yaml's coupling (a third of
@@ -307,13 +318,27 @@ class Controller:
         return {k: (visited[k], done.get(k, [])) for k in fingers}
 
     def squeeze(self) -> None:
-        """Drive every finger a little past where it stopped, at full force (a firm grip)."""
-        angles = self.world.finger_angles()
-        q_max = self.hand.config.links.max_angle
-        for k, q in enumerate(angles):
-            self.finger_targets(k, min(q_max, q + SQUEEZE), force=FINGER_FORCE)
+        """Drive every finger a little past where it stopped, at full force (a firm grip); a
+        finger the others push open holds where it had got to (the worm drive, WORM_HOLD)."""
+        w = self.world
+        reached = w.finger_angles()
+        target = np.minimum(self.hand.config.links.max_angle, reached + SQUEEZE)
+        held = np.zeros(len(reached), bool)
+        for k in range(len(reached)):
+            self.finger_targets(k, float(target[k]), force=FINGER_FORCE)
         for _ in range(SQUEEZE_STEPS):
-            self.world.step()
+            w.step()
+            now = w.finger_angles()
+            reached = np.maximum(reached, now)
+            pushed_open = now < reached - BACKDRIVE_TOL
+            for k in np.flatnonzero(pushed_open != held):
+                if pushed_open[k]:
+                    self.finger_targets(k, float(reached[k]), force=WORM_HOLD)
+                else:
+                    self.finger_targets(k, float(target[k]), force=FINGER_FORCE)
+            held = pushed_open
+        for k in np.flatnonzero(held):  # the lift holds with the servos' torque
+            self.finger_targets(k, float(target[k]), force=FINGER_FORCE)
 
     def reorient(self, wrt: WRTConfig, e: np.ndarray, on_object: np.ndarray) -> None:
         """Grasped (``on_object`` (f,) bool, two fingers or more): lift by ``wrt.lift``, turn

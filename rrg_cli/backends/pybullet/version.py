@@ -4,7 +4,7 @@ Bump WORLD_VERSION whenever a change alters what the world does — its physics 
 the sensors are read, how the arm and fingers move, the judge's facts — so that calibrations
 made in the old world are redone (``backends.world_fingerprint``). 2: sensors read once the
 hand has come to rest; one reorientation rule (two fingers holding). 3: guarded moves at
-5 cm/s (control.GUARDED_SPEED), not 24 cm/s.
+5 cm/s (control.GUARDED_SPEED), not 24 cm/s. 4: the squeeze's worm drive (control.WORM_HOLD).
 """
 
-WORLD_VERSION = 3
+WORLD_VERSION = 4
