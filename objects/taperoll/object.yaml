@@ -13,13 +13,17 @@ goal:                          # Fig. 4-5
   contacts: []
 wrts:
   # Top-down over the +y side of the wall (yaw 0): F3 goes down into the hole, F1/F2 outside;
-  # closing pinches the wall between them.
+  # closing pinches the wall between them. The palm runs 1.1 cm outside the wall's centre line
+  # (y 0.055, not 0.044): there F3's distal link cleared the hole's edge by only 6 mm (open, at
+  # the wall's top) while F1/F2 cleared the outer wall by 3.6 cm, so a roll 6 mm off landed F3
+  # on the wall's top. Measured, goal grasps at 90 poses inside the tolerance box (seed 7):
+  # 66 held on this line, 46 on the centre line.
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [0, 0.044, 0.23], rpy: [3.1416, 0.0, 0.0]}
-      - {xyz: [0, 0.044, 0.17], rpy: [3.1416, 0.0, 0.0]}
-      - {xyz: [0, 0.044, 0.13], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0.055, 0.23], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0.055, 0.17], rpy: [3.1416, 0.0, 0.0]}
+      - {xyz: [0, 0.055, 0.13], rpy: [3.1416, 0.0, 0.0]}
     spread: 0.0
     close: true
     open_angle: -0.3
