@@ -38,12 +38,15 @@ wrts:
   # 2 cm behind the motor's rear face with the fingers opened round the motor body, then moves
   # 3 cm in and closes. The 2 cm clearance keeps the goal region's x = -1 cm cells reachable:
   # with 1 cm the palm lands on the motor's rear face there and Fig. 4-5's ±1 cm is lopsided.
+  # The palm runs 5 mm to the +y (F3) side of the handle's centre line: on the centre line the
+  # grasp held for object offsets of -9 to +3 mm in y (PyBullet), lopsided; goal grasps at 90
+  # poses inside the tolerance box (seed 7) held 88 times on this line, 61 on the centre line.
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.06, 0.0, 0.375], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.06, 0.0, 0.135], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.03, 0.0, 0.135], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.06, 0.005, 0.375], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.06, 0.005, 0.135], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.03, 0.005, 0.135], rpy: [0.0, 1.5708, 0.0]}
     spread: 0.0
     close: true
     open_angle: -0.5           # fingers opened out so the 4 cm handle enters between the tips
