@@ -23,7 +23,7 @@ def calibrate(
 ) -> None:
     """Run each WRT in the world, fit the transition model to how the object moved, and map the
     goal grasp's real success over the goal region (cached per object and world)."""
-    from ..experiments.calibrate import run_calibration
+    from ..experiments.calibrate import goal_window, run_calibration
 
     if uncertainty not in ("high", "low"):
         raise ConfigError(f"--uncertainty '{uncertainty}' is not a preset; use 'high' or 'low'.")
@@ -49,6 +49,7 @@ def calibrate(
         "goal_scale": res["goal_scale"], "candidates": res["candidates"], "unsensed_moves": res["unsensed_moves"],
         "per_wrt": res.get("per_wrt", {}),
         "goal_reliability": res.get("goal_reliability", {}),
+        "goal_window": goal_window(cfg, rec),
     }
     if json_out:
         emit_json(payload)
@@ -72,9 +73,21 @@ def calibrate(
     for w, v in res.get("per_wrt", {}).items():
         q = v["params"]
         t.add_row(f"  {w}: p_bump, σ_s, σ_b", f"{q['p_bump']:.2f}, {q['sigma_stay'] * 1000:.1f} mm, {q['sigma_bump'] * 1000:.1f} mm")
+    win = payload["goal_window"]
+    if win:
+        b = win["best_rel"]
+        t.add_row("goal grasp holds best at e⁻¹·w (x, y, θ)",
+                  f"{b[0] * 100:+.1f} cm, {b[1] * 100:+.1f} cm, {b[2]:+.2f} rad: P {win['at_best']:.2f}")
     t.add_row("seconds", f"{res['seconds']:.1f}")
     console.print(t)
     console.print(f"artifact: {rec.path}")
+    if win and win["recentre"]:
+        m = win["move_xy"]
+        console.print(f"The goal grasp succeeds most often with the object off its estimate (P {win['at_best']:.2f}, "
+                      f"{win['at_centre']:.2f} at the estimate): moving the goal WRT's waypoints by "
+                      f"({m[0] * 100:+.1f} cm, {m[1] * 100:+.1f} cm) in the object frame"
+                      + (f" and turning them {win['turn']:+.2f} rad about its z axis" if abs(win["turn"]) >= 0.01 else "")
+                      + " centres it; then recalibrate.")
 
 
 def register(app: typer.Typer) -> None:

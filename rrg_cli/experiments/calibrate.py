@@ -137,3 +137,28 @@ def resolve_transition(cfg: ObjectConfig, backend: str, mode: str = "auto",
                    if condition == "reliability" and rec.goal else None)
     choice = TransitionChoice(params.model_copy(update={"transition": fitted}), scale, "", own, reliability)
     return replace(choice, source=f"calibrated: {rec.path}; goal: {choice.goal_condition}")
+
+
+# a goal grasp is worth re-centring when its holding window's centre lies this far out in its
+# tolerance box on some axis. Chosen from 90-pose goal maps in PyBullet: the powerdrill's and the
+# taperoll's lopsided windows sat at 25 % and 32 % (moved, they held 88 and 66 of 90, not 61 and
+# 46), the other shipped grasps' at ≤ 17 %
+RECENTRE_FRACTION = 0.2
+RECENTRE_MIN_SUCCESSES = 10  # a window needs grasps that held (the giant teacup's 1 of 120 has none)
+
+
+def goal_window(cfg: ObjectConfig, rec: CalibrationRecord) -> dict:
+    """Where the calibrated goal grasp holds best: the relative pose e⁻¹·w of highest fitted
+    success inside the tolerance box, P there and at the estimate, and the move of the goal
+    WRT's waypoints (object frame) that would put that pose at the estimate. {} without a goal map."""
+    if not rec.goal:
+        return {}
+    fit = fit_reliability(cfg, rec.settings.get("level", "high"), rec.goal)
+    best, at_best = fit.best(symmetric=cfg.goal.theta_tol is None)
+    at_centre = float(fit(np.zeros((1, 3)))[0])
+    recentre = bool(fit.successes >= RECENTRE_MIN_SUCCESSES and at_best >= at_centre and np.any(np.abs(best) >= RECENTRE_FRACTION * fit.scale))
+    # the hand relative to the object in the best case is r*⁻¹·H: translate by −R(−θ*)·t*, turn by −θ*
+    c, s = np.cos(-best[2]), np.sin(-best[2])
+    move = -np.array([c * best[0] - s * best[1], s * best[0] + c * best[1]])
+    return {"best_rel": [float(v) for v in best], "at_best": at_best, "at_centre": at_centre,
+            "recentre": recentre, "move_xy": [float(v) for v in move], "turn": float(-best[2])}

@@ -61,3 +61,34 @@ def test_p_goal_weighs_each_cell_by_its_measured_chance():
     measured = np.ones(grid.shape)
     measured[2, 2, 1], measured[3, 2, 1] = 0.9, 0.4
     assert goal_probability(belief, np.zeros(3), goal, table, measured) == pytest.approx(0.5 * 0.9 + 0.25 * 0.4)
+
+
+def test_a_grasp_that_holds_off_its_line_is_found_and_the_move_that_recentres_it_given():
+    # the world's grasp holds for object offsets of -2 to +14 mm in y: it is centred at +6 mm
+    rel, contacts, world = _samples(300, 2, lambda r: np.abs(r[:, 1] - 0.006) < 0.008)
+    fit = fit_goal_reliability(GOAL, 0.3, rel, contacts, world)
+    best, p = fit.best()
+    assert abs(best[1] - 0.006) <= 0.003 and abs(best[0]) <= 0.003, best
+    assert p > fit(np.zeros((1, 3)))[0]
+
+    from rrg_cli.core.object_config import load_object
+    from rrg_cli.experiments.calibrate import goal_window
+    from rrg_cli.wrt.calibration import GoalSample
+
+    cfg = load_object("box").model_copy(update={"goal": GOAL})
+    samples = [GoalSample(r, bool(w), "success" if w else "missed", True) for r, w in zip(rel, world)]
+    win = goal_window(cfg, SimpleNamespace(goal=samples, settings={"level": "high"}))
+    assert win["recentre"]
+    # the hand moves to where the object sat when the grasp held: −y in the object frame
+    assert abs(win["move_xy"][1] + 0.006) <= 0.003 and abs(win["move_xy"][0]) <= 0.003, win
+
+
+def test_a_centred_grasp_is_not_moved():
+    rel, contacts, world = _samples(300, 3, lambda r: np.abs(r[:, 1]) < 0.008)
+    from rrg_cli.core.object_config import load_object
+    from rrg_cli.experiments.calibrate import goal_window
+    from rrg_cli.wrt.calibration import GoalSample
+
+    cfg = load_object("box").model_copy(update={"goal": GOAL})
+    samples = [GoalSample(r, bool(w), "success" if w else "missed", True) for r, w in zip(rel, world)]
+    assert not goal_window(cfg, SimpleNamespace(goal=samples, settings={"level": "high"}))["recentre"]
