@@ -144,3 +144,22 @@ def test_a_closed_hand_sweep_stops_at_its_outer_pads():
     assert not obs.reached_end and obs.contacts
     assert all("_out." in c.sensor for c in obs.contacts if c.stage == 0)
     assert moved < 0.02
+
+
+def test_a_finger_the_other_two_push_holds_during_the_squeeze():
+    """The BH8's worm drive (control.WORM_HOLD): the shipped box's pinch, 1 cm off towards the
+    thumb, puts F1 and F2 (4 N·m each) against F3 alone. Measured: without the drive F3 opened
+    0.16 rad during the squeeze and F1 lost the box; with it F3 gives 0.04 rad, then holds."""
+    from rrg_cli.core import pose
+    from rrg_cli.core.object_config import load_object
+
+    cfg = load_object("box")
+    e = np.asarray(cfg.resting_pose, float)
+    with world(cfg) as b:
+        b.reset(pose.compose(e, np.array([0.01, 0.0, 0.0])))
+        b.execute(cfg.goal_wrt, e)
+        before = b.world.finger_angles()
+        b.control.squeeze()
+        after = b.world.finger_angles()
+        assert after[2] >= before[2] - 0.06, (before, after)
+        assert b.sensing.touching_fingers() == 3

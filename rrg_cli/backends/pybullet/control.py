@@ -61,15 +61,19 @@ FINGER_FORCE = 4.0  # N·m of each finger joint servo (proximal and distal alike
 #                     the squeeze of goal grasps of the powerdrill, box, can and Brita
 SQUEEZE = 0.25  # rad a finger is driven past where it stopped: the position error saturates
 #                 its servo at FINGER_FORCE (a firm grip). Chosen
-# The BH8's fingers are driven through worm gears and cannot be backdriven (BH8-series user
-# manual: a finger holds its position when the motor stops). Modelled during the squeeze, where
+# The BH8 drives each finger joint through a single-start worm into a 50-tooth worm gear
+# (Barrett wiki, BH8-280 kinematics: 125:1 to the proximal joint), a self-locking drive that a
+# load on the link does not turn back; our servos could be. Modelled during the squeeze, where
 # two fingers at FINGER_FORCE push against one: a finger pushed open by more than
-# BACKDRIVE_TOL below the furthest it has closed is held there at WORM_HOLD. Measured (30 goal
+# BACKDRIVE_TOL below the furthest it has closed is driven back there at WORM_HOLD. Measured (30 goal
 # grasps per object inside the tolerance box, seed 7): without it the box's thumb gives 0.08
 # rad and a finger loses the box (box 15/30, with it 25/30; teabox 10 → 8, wooden bowl
 # 30 → 29, powerdrill 20 → 19, six objects unchanged). Not modelled once the squeeze is over:
 # held through the lift, the wooden bowl's rim pinch fell to 22 of 30 (the lift relies on the
-# servos' torque, as the BH8 does with its motors kept on).
+# servos' torque, as the BH8 does with its motors kept on). The hold is the servo at its
+# default position gain: measured on the box 1 cm off, the thumb still gives 0.04 rad before it
+# holds (0.16 rad without the drive); at gain 1.0 it gives 0.01 rad (not yet measured on the goal
+# maps or the experiments).
 WORM_HOLD = 40.0  # N·m. Chosen: ten times FINGER_FORCE, beyond what two fingers can push
 BACKDRIVE_TOL = 0.003  # rad. Chosen: a step's servo jitter is below 0.001 rad
 # The BH8's TorqueSwitch (BH8-series user manual, firmware 4.4, Fig. 30: when the proximal link
