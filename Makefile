@@ -1,11 +1,11 @@
 # Everything a fresh clone needs: `make install` then `make test` (or `make precompute`, `make grasp`).
-# `make install` installs the versions pinned in requirements.lock (the ones CI tested);
+# `make install` installs the versions pinned in requirements.txt, the lock file (the ones CI tested);
 # `make lock` re-resolves pyproject.toml's ranges in a scratch venv and rewrites the lock.
 PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.installed
-LOCK    = requirements.lock
+LOCK    = requirements.txt
 
 .PHONY: install test test-fast precompute grasp bench docs lock clean
 
@@ -41,7 +41,7 @@ lock:
 	$(PYTHON) -m venv .lock-venv
 	.lock-venv/bin/pip install --quiet --upgrade pip
 	.lock-venv/bin/pip install --quiet '.[test]'
-	{ echo "# pip constraints: the versions CI tested (written by 'make lock'; Python 3.11, Linux x86_64)"; \
+	{ echo "# The lock file: every package pinned to the version CI tested (written by 'make lock'; Python 3.11, Linux x86_64). 'make install' installs with it as pip constraints."; \
 	  .lock-venv/bin/pip freeze --all --exclude rrg | grep -v '^setuptools=\|^wheel=' | LC_ALL=C sort -f; } > $(LOCK)
 	rm -rf .lock-venv
 
