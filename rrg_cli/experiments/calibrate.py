@@ -148,17 +148,19 @@ RECENTRE_MIN_SUCCESSES = 10  # a window needs grasps that held (the giant teacup
 
 
 def goal_window(cfg: ObjectConfig, rec: CalibrationRecord) -> dict:
-    """Where the calibrated goal grasp holds best: the relative pose e⁻¹·w of highest fitted
-    success inside the tolerance box, P there and at the estimate, and the move of the goal
-    WRT's waypoints (object frame) that would put that pose at the estimate. {} without a goal map."""
+    """Where the calibrated goal grasp holds: the centre of its holding window (the relative
+    pose e⁻¹·w averaged over the tolerance box, weighted by the fitted chance of success), P
+    there and at the estimate, and the move of the goal WRT's waypoints (object frame) that
+    would put that centre at the estimate. {} without a goal map."""
     if not rec.goal:
         return {}
     fit = fit_reliability(cfg, rec.settings.get("level", "high"), rec.goal)
-    best, at_best = fit.best(symmetric=cfg.goal.theta_tol is None)
-    at_centre = float(fit(np.zeros((1, 3)))[0])
-    recentre = bool(fit.successes >= RECENTRE_MIN_SUCCESSES and at_best >= at_centre and np.any(np.abs(best) >= RECENTRE_FRACTION * fit.scale))
+    centre, at_best = fit.window_centre(symmetric=cfg.goal.theta_tol is None)
+    at_centre = fit.summary()["at_centre"]
+    recentre = bool(fit.successes >= RECENTRE_MIN_SUCCESSES and at_best >= at_centre
+                    and np.any(np.abs(centre) >= RECENTRE_FRACTION * fit.scale))
     # the hand relative to the object in the best case is r*⁻¹·H: translate by −R(−θ*)·t*, turn by −θ*
-    c, s = np.cos(-best[2]), np.sin(-best[2])
-    move = -np.array([c * best[0] - s * best[1], s * best[0] + c * best[1]])
-    return {"best_rel": [float(v) for v in best], "at_best": at_best, "at_centre": at_centre,
-            "recentre": recentre, "move_xy": [float(v) for v in move], "turn": float(-best[2])}
+    c, s = np.cos(-centre[2]), np.sin(-centre[2])
+    move = -np.array([c * centre[0] - s * centre[1], s * centre[0] + c * centre[1]])
+    return {"best_rel": [float(v) for v in centre], "at_best": at_best, "at_centre": at_centre,
+            "recentre": recentre, "move_xy": [float(v) for v in move], "turn": float(-centre[2])}

@@ -30,7 +30,7 @@ FOLDS = 5
 # succeeded) sends it to ∓∞; with it such a map says ≈ 2 % (98 %) at its centre
 INTERCEPT_PENALTY = 0.05
 # poses per axis of the tolerance box over which the holding window is averaged (odd: 0 is one)
-BEST_STEPS = 21
+WINDOW_STEPS = 21
 
 
 def _units(rel: np.ndarray, scale: np.ndarray) -> np.ndarray:
@@ -67,7 +67,7 @@ class GoalReliability:
         return {"samples": self.samples, "successes": self.successes, "penalty": self.penalty,
                 "at_centre": float(self(np.zeros((1, 3)))[0])}
 
-    def best(self, symmetric: bool = False, steps: int = BEST_STEPS) -> tuple[np.ndarray, float]:
+    def window_centre(self, symmetric: bool = False, steps: int = WINDOW_STEPS) -> tuple[np.ndarray, float]:
         """The centre of the goal grasp's holding window: the mean relative pose over the
         tolerance box weighted by the chance of success, on a grid of ``steps`` poses per axis
         (θ held at 0 for an object ``symmetric`` about z): ((3,) e⁻¹·w, P there). A goal grasp
@@ -76,8 +76,8 @@ class GoalReliability:
         grid = np.stack(np.meshgrid(u, u, np.zeros(1) if symmetric else u, indexing="ij"), -1)
         rel = grid.reshape(-1, 3) * self.scale
         p = self(rel)
-        best = p @ rel / max(float(p.sum()), 1e-12)  # flat axes stay at 0, a lopsided window shows
-        return best, float(self(best[None])[0])
+        centre = p @ rel / max(float(p.sum()), 1e-12)  # flat axes stay at 0, a lopsided window shows
+        return centre, float(self(centre[None])[0])
 
 
 def reliability_scale(goal: GoalConfig, theta_range: float) -> np.ndarray:

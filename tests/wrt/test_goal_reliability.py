@@ -67,7 +67,7 @@ def test_a_grasp_that_holds_off_its_line_is_found_and_the_move_that_recentres_it
     # the world's grasp holds for object offsets of -2 to +14 mm in y: it is centred at +6 mm
     rel, contacts, world = _samples(300, 2, lambda r: np.abs(r[:, 1] - 0.006) < 0.008)
     fit = fit_goal_reliability(GOAL, 0.3, rel, contacts, world)
-    best, p = fit.best()
+    best, p = fit.window_centre()
     assert abs(best[1] - 0.006) <= 0.003 and abs(best[0]) <= 0.003, best
     assert p > fit(np.zeros((1, 3)))[0]
 

@@ -65,15 +65,14 @@ SQUEEZE = 0.25  # rad a finger is driven past where it stopped: the position err
 # (Barrett wiki, BH8-280 kinematics: 125:1 to the proximal joint), a self-locking drive that a
 # load on the link does not turn back; our servos could be. Modelled during the squeeze, where
 # two fingers at FINGER_FORCE push against one: a finger pushed open by more than
-# BACKDRIVE_TOL below the furthest it has closed is driven back there at WORM_HOLD. Measured (30 goal
-# grasps per object inside the tolerance box, seed 7): without it the box's thumb gives 0.08
-# rad and a finger loses the box (box 15/30, with it 25/30; teabox 10 → 8, wooden bowl
-# 30 → 29, powerdrill 20 → 19, six objects unchanged). Not modelled once the squeeze is over:
-# held through the lift, the wooden bowl's rim pinch fell to 22 of 30 (the lift relies on the
-# servos' torque, as the BH8 does with its motors kept on). The hold is the servo at its
-# default position gain: measured on the box 1 cm off, the thumb still gives 0.04 rad before it
-# holds (0.16 rad without the drive); at gain 1.0 it gives 0.01 rad (not yet measured on the goal
-# maps or the experiments).
+# BACKDRIVE_TOL below the furthest it has closed is driven back there at WORM_HOLD (the servo's
+# default position gain). Measured on the box 1 cm off: its thumb gives 0.04 rad, then holds
+# (0.16 rad and a lost finger without); at gain 1.0 it gives 0.01 rad, but the goal maps held
+# 185 of 300 against 184, so the default stays. Goal maps (30 grasps per object inside the
+# tolerance box, seed 7): box 15 → 25, teabox 10 → 8, wooden bowl 30 → 29, powerdrill
+# 20 → 19, six objects unchanged. Not modelled once the squeeze is over: held through the lift,
+# the wooden bowl's rim pinch fell to 22 of 30 (the lift relies on the servos' torque, as the
+# BH8 does with its motors kept on).
 WORM_HOLD = 40.0  # N·m. Chosen: ten times FINGER_FORCE, beyond what two fingers can push
 BACKDRIVE_TOL = 0.003  # rad. Chosen: a step's servo jitter is below 0.001 rad
 # The BH8's TorqueSwitch (BH8-series user manual, firmware 4.4, Fig. 30: when the proximal link
@@ -323,7 +322,7 @@ class Controller:
 
     def squeeze(self) -> None:
         """Drive every finger a little past where it stopped, at full force (a firm grip); a
-        finger the others push open holds where it had got to (the worm drive, WORM_HOLD)."""
+        finger the others push open is driven back to where it had got to (the worm drive)."""
         w = self.world
         reached = w.finger_angles()
         target = np.minimum(self.hand.config.links.max_angle, reached + SQUEEZE)
