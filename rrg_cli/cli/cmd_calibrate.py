@@ -78,9 +78,19 @@ def calibrate(
         b = win["best_rel"]
         t.add_row("goal grasp holds best at e⁻¹·w (x, y, θ)",
                   f"{b[0] * 100:+.1f} cm, {b[1] * 100:+.1f} cm, {b[2]:+.2f} rad: P {win['at_best']:.2f}")
+        t.add_row("goal grasp's highest fitted P(success): success declarable", f"{win['peak']:.2f}: "
+                  + ("yes" if win["declarable"] else "no"))
     t.add_row("seconds", f"{res['seconds']:.1f}")
     console.print(t)
     console.print(f"artifact: {rec.path}")
+    if win and not win["declarable"]:
+        rel = res.get("goal_reliability", {})
+        console.print(f"The planner can never declare success with this goal grasp: its fitted chance of success "
+                      f"peaks at {win['peak']:.2f}, not above 1 − δ (planner.yaml search.delta)"
+                      + (f"; it held at {rel['successes']} of {rel['samples']} poses" if rel else "")
+                      + ". Make the goal WRT hold over a wider window of poses (or narrow the goal's tolerances to "
+                      "where it holds, which the goal map then samples), then recalibrate; until then every trial "
+                      "takes its max_actions and ends with the goal grasp run open-loop.")
     if win and win["recentre"]:
         m = win["move_xy"]
         console.print(f"The goal grasp succeeds most often with the object off its estimate (P {win['at_best']:.2f}, "

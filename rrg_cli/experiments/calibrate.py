@@ -150,12 +150,16 @@ RECENTRE_MIN_SUCCESSES = 10  # a window needs grasps that held (the giant teacup
 def goal_window(cfg: ObjectConfig, rec: CalibrationRecord) -> dict:
     """Where the calibrated goal grasp holds: the centre of its holding window (the relative
     pose e⁻¹·w averaged over the tolerance box, weighted by the fitted chance of success), P
-    there and at the estimate, and the move of the goal WRT's waypoints (object frame) that
-    would put that centre at the estimate. {} without a goal map."""
+    there and at the estimate, the move of the goal WRT's waypoints (object frame) that would
+    put that centre at the estimate, and its peak P: success can be declared only if that
+    exceeds 1 − δ (planner.yaml search.delta). {} without a goal map."""
     if not rec.goal:
         return {}
     fit = fit_reliability(cfg, rec.settings.get("level", "high"), rec.goal)
-    centre, at_best = fit.window_centre(symmetric=cfg.goal.theta_tol is None)
+    symmetric = cfg.goal.theta_tol is None
+    centre, at_best = fit.window_centre(symmetric=symmetric)
+    _, peak = fit.peak(symmetric=symmetric)
+    delta = load_planner().search.delta
     at_centre = fit.summary()["at_centre"]
     recentre = bool(fit.successes >= RECENTRE_MIN_SUCCESSES and at_best >= at_centre
                     and np.any(np.abs(centre) >= RECENTRE_FRACTION * fit.scale))
@@ -163,4 +167,5 @@ def goal_window(cfg: ObjectConfig, rec: CalibrationRecord) -> dict:
     c, s = np.cos(-centre[2]), np.sin(-centre[2])
     move = -np.array([c * centre[0] - s * centre[1], s * centre[0] + c * centre[1]])
     return {"best_rel": [float(v) for v in centre], "at_best": at_best, "at_centre": at_centre,
-            "recentre": recentre, "move_xy": [float(v) for v in move], "turn": float(-centre[2])}
+            "recentre": recentre, "move_xy": [float(v) for v in move], "turn": float(-centre[2]),
+            "peak": peak, "declarable": bool(peak > 1.0 - delta)}

@@ -67,17 +67,31 @@ class GoalReliability:
         return {"samples": self.samples, "successes": self.successes, "penalty": self.penalty,
                 "at_centre": float(self(np.zeros((1, 3)))[0])}
 
+    def peak(self, symmetric: bool = False, steps: int = WINDOW_STEPS) -> tuple[np.ndarray, float]:
+        """The most likely success over the tolerance box, on a grid of ``steps`` poses per axis
+        (θ held at 0 for an object ``symmetric`` about z): ((3,) e⁻¹·w, P there). P_b(G) of any
+        belief is at most this, so a peak at or below 1 − δ means success is never declared."""
+        rel = _box_grid(self.scale, symmetric, steps)
+        p = self(rel)
+        k = int(np.argmax(p))
+        return rel[k], float(p[k])
+
     def window_centre(self, symmetric: bool = False, steps: int = WINDOW_STEPS) -> tuple[np.ndarray, float]:
         """The centre of the goal grasp's holding window: the mean relative pose over the
         tolerance box weighted by the chance of success, on a grid of ``steps`` poses per axis
         (θ held at 0 for an object ``symmetric`` about z): ((3,) e⁻¹·w, P there). A goal grasp
         whose window is centred far from 0 holds about a line other than its WRT's."""
-        u = np.linspace(-1.0, 1.0, steps)
-        grid = np.stack(np.meshgrid(u, u, np.zeros(1) if symmetric else u, indexing="ij"), -1)
-        rel = grid.reshape(-1, 3) * self.scale
+        rel = _box_grid(self.scale, symmetric, steps)
         p = self(rel)
         centre = p @ rel / max(float(p.sum()), 1e-12)  # flat axes stay at 0, a lopsided window shows
         return centre, float(self(centre[None])[0])
+
+
+def _box_grid(scale: np.ndarray, symmetric: bool, steps: int) -> np.ndarray:
+    """``steps`` poses per axis over the tolerance box ±``scale`` (θ = 0 only when ``symmetric``). -> (n, 3)"""
+    u = np.linspace(-1.0, 1.0, steps)
+    grid = np.stack(np.meshgrid(u, u, np.zeros(1) if symmetric else u, indexing="ij"), -1)
+    return grid.reshape(-1, 3) * scale
 
 
 def reliability_scale(goal: GoalConfig, theta_range: float) -> np.ndarray:

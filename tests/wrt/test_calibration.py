@@ -88,7 +88,8 @@ def test_calibrate_command_keys_and_cache(tmp_path, small_box):
                 "seconds", "artifact"):
         assert key in out
     assert out["backend"] == "geometric" and out["trials"] == 2 and not out["cached"]
-    assert set(out["goal_window"]) >= {"best_rel", "at_best", "at_centre", "recentre", "move_xy", "turn"}
+    assert set(out["goal_window"]) >= {"best_rel", "at_best", "at_centre", "recentre", "move_xy", "turn", "peak",
+                                       "declarable"}
     assert Path(out["artifact"]).is_file()
     again = json.loads(subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600).stdout)
     assert again["cached"] and again["artifact"] == out["artifact"] and again["params"] == out["params"]

@@ -92,3 +92,21 @@ def test_a_centred_grasp_is_not_moved():
     cfg = load_object("box").model_copy(update={"goal": GOAL})
     samples = [GoalSample(r, bool(w), "success" if w else "missed", True) for r, w in zip(rel, world)]
     assert not goal_window(cfg, SimpleNamespace(goal=samples, settings={"level": "high"}))["recentre"]
+
+
+def test_a_grasp_that_rarely_holds_is_reported_as_never_declarable():
+    # the world's grasp holds in a sliver of the box (|x| < 1 mm): its fitted peak stays far
+    # below 1 − δ, so the planner could never declare success with it
+    from rrg_cli.core.object_config import load_object
+    from rrg_cli.experiments.calibrate import goal_window
+    from rrg_cli.wrt.calibration import GoalSample
+
+    cfg = load_object("box").model_copy(update={"goal": GOAL})
+    for holds, declarable in ((lambda r: np.abs(r[:, 0]) < 0.001, False), (lambda r: np.abs(r[:, 1]) < 0.015, True)):
+        rel, contacts, world = _samples(120, 4, holds)
+        fit = fit_goal_reliability(GOAL, 0.3, rel, contacts, world)
+        where, peak = fit.peak()
+        assert peak >= fit.window_centre()[1] - 1e-12 and peak == pytest.approx(float(fit(where[None])[0]))
+        samples = [GoalSample(r, bool(w), "success" if w else "missed", True) for r, w in zip(rel, world)]
+        win = goal_window(cfg, SimpleNamespace(goal=samples, settings={"level": "high"}))
+        assert win["declarable"] is declarable, (win["peak"], int(world.sum()))
