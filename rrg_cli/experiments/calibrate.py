@@ -17,7 +17,6 @@ from ..core.errors import ConfigError
 from ..core.object_config import ObjectConfig
 from ..core.planner_config import PlannerConfig, TransitionParams, load_planner
 from ..core.robot_config import load_robot
-from ..geometry.sweep import SIMULATION_VERSION
 from ..wrt.calibration import calibrate, fit_reliability, scaled_goal
 from ..wrt.goal_reliability import GoalReliability
 from ..wrt.calibration_artifact import CalibrationRecord, calibration_location, read_calibration, write_calibration
@@ -35,7 +34,6 @@ def calibration_inputs(cfg: ObjectConfig, backend: str, world: dict | None = Non
         "mesh": model.mesh_digest,
         "hand": model.hand_config.model_dump(mode="json", exclude={"path"}),
         "hand_points": hand_layout(model.hand),  # the goal map's simulated contacts use them
-        "simulation": SIMULATION_VERSION,  # ... and so does the App. C simulation that finds them
         # not where the project lies: a clone elsewhere keeps its calibrations
         "robot": load_robot().model_dump(mode="json", exclude={"path"}),
         "world": world or world_fingerprint(backend),

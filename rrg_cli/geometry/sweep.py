@@ -26,7 +26,7 @@ from ..core.pose import axis_angle, rodrigues, rpy_matrix, se3
 from .hand import HandModel, finger_points, hand_points
 
 # Part of every Ω cache key: bump it whenever a change here changes what simulate() returns.
-SIMULATION_VERSION = 2
+SIMULATION_VERSION = 1
 ROTATION_STEP = 0.15  # rad per chord when the palm turns (points ≤ 0.2 m out: ≤ 0.6 mm sagitta)
 FINGER_STEP = 0.15  # rad per chord while a finger closes (tip sagitta ≈ 0.4 mm)
 
@@ -175,18 +175,10 @@ class Hits:
     nrm: np.ndarray
 
 
-# Hand points of one sensor that meet the object within this much travel of its first touch
-# touch it together: a fingertip laid flat on a face meets it across its whole width at once,
-# and PyBullet reports such a contact at the middle of the patch, not at one edge of it.
-TIE_DISTANCE = 1e-3  # m
-
-
-def _cast(scene: ObjectScene, o, d, keys: np.ndarray | None = None) -> Hits:
+def _cast(scene: ObjectScene, o, d) -> Hits:
     """Cast chords given in the cells' object frames: starts ``o`` and displacements ``d``,
     each (x, y, z) of (m, k). Only chords whose bounding box meets the object's go to embree;
-    then each cell keeps its earliest hit. ``keys`` (k,): the sensor of each chord's point;
-    given, a cell's contact lies at the mean of the hits of its first point's sensor within
-    :data:`TIE_DISTANCE` of travel of the first (the touching patch's centre)."""
+    then each cell keeps its earliest hit."""
     m, k = o[0].shape
     lo, hi = scene.lo, scene.hi
     maybe = None
@@ -208,7 +200,7 @@ def _cast(scene: ObjectScene, o, d, keys: np.ndarray | None = None) -> Hits:
     hit = tri >= 0
     if not hit.any():
         return empty
-    idx, tri, t, O, D, L = idx[hit], tri[hit], dist[hit] / L[hit], O[hit], D[hit], L[hit]
+    idx, tri, t, O, D = idx[hit], tri[hit], dist[hit] / L[hit], O[hit], D[hit]
     rows, point = idx // k, idx % k
     order = np.lexsort((t, rows))
     first = order[np.unique(rows[order], return_index=True)[1]]
@@ -217,13 +209,6 @@ def _cast(scene: ObjectScene, o, d, keys: np.ndarray | None = None) -> Hits:
     flip = np.einsum("ij,ij->i", nrm, D[first]) > 0
     nrm[flip] *= -1
     pos = O[first] + t[first, None] * D[first]
-    if keys is not None and len(rows) > len(first):
-        j = np.searchsorted(rows[first], rows)  # each hit's cell among the cells hit (rows[first] ascend)
-        keys = np.asarray(keys)
-        tied = (keys[point] == keys[point[first]][j]) & ((t - t[first][j]) * L <= TIE_DISTANCE)
-        at = O + t[:, None] * D
-        count = np.bincount(j[tied], minlength=len(first)).astype(np.float64)
-        pos = np.stack([np.bincount(j[tied], at[tied, a], len(first)) for a in range(3)], axis=1) / count[:, None]
     return Hits(rows[first], point[first], t[first], pos, nrm)
 
 
@@ -316,8 +301,7 @@ def simulate(
             sub = idx[_near_box(cells[idx], ca, cb, radius, scene.lo, scene.hi)]
             if not len(sub):
                 continue
-            h = _cast(scene, _to_cells(cells[sub], pa[g]), _vec_to_cells(cells[sub], pb[g] - pa[g]),
-                      hand.point_sensor[g])
+            h = _cast(scene, _to_cells(cells[sub], pa[g]), _vec_to_cells(cells[sub], pb[g] - pa[g]))
             if len(h.rows):
                 found.append((sub[h.rows], g[h.point], h.t, h.pos, h.nrm))
         if not found:
@@ -396,8 +380,7 @@ def _close_fingers(scene, hand, spread, open_angle, cells, stop_pose, contact_po
                 if not len(near):
                     continue
                 a, b = local[j, g], local[j + 1, g]
-                h = _cast(scene, _framed(R[near], T[near], a), _framed(R[near], None, b - a),
-                          hand.point_sensor[first_index + g])
+                h = _cast(scene, _framed(R[near], T[near], a), _framed(R[near], None, b - a))
                 if len(h.rows):
                     found.append((near[h.rows], g[h.point], h.t, h.pos, h.nrm))
             if not found:

@@ -77,11 +77,6 @@ def test_fingers_close_onto_the_box_sides(hand, box_scene):
     assert r.contact_pos[0, 3, 1] == pytest.approx(-0.006, abs=1e-4)
     assert np.all(r.finger_angle[0] < hand.config.links.max_angle)
 
-    # each fingertip lies flat on its face across its 2.5 cm width: the contact is the middle of
-    # that patch, on the finger's centre line (palm x 0 for F3, ±2.5 cm for F1/F2, world -x ↔ palm x
-    # under the top-down palm), not at one edge of the tip (1.25 cm off before)
-    np.testing.assert_allclose(r.contact_pos[0, 1:, 0], [0.025, -0.025, 0.0], atol=2e-3)
-
 
 def test_pruned_casting_finds_every_hit_of_the_full_ray_set(hand):
     rng = np.random.default_rng(3)
