@@ -70,7 +70,8 @@ class GoalReliability:
     def peak(self, symmetric: bool = False, steps: int = WINDOW_STEPS) -> tuple[np.ndarray, float]:
         """The most likely success over the tolerance box, on a grid of ``steps`` poses per axis
         (θ held at 0 for an object ``symmetric`` about z): ((3,) e⁻¹·w, P there). P_b(G) of any
-        belief is at most this, so a peak at or below 1 − δ means success is never declared."""
+        belief is at most about this (the loop's goal ceiling), so a peak at or below 1 − δ means
+        success is never declared."""
         rel = _box_grid(self.scale, symmetric, steps)
         p = self(rel)
         k = int(np.argmax(p))
