@@ -60,6 +60,11 @@ class SearchParams(Strict):
     # §5.2.1 R_τ: the probability that a WRT first touches the object with an unsensed part of
     # the hand (the arm does not stop and shoves the object) counts as failure in its value
     catastrophic: bool = True
+    # an object whose goal ignores θ (goal.theta_tol null: it looks the same turned about its
+    # vertical axis) may have its estimate turned about that axis to the nearest angle at which
+    # a WRT is feasible (a can close to the robot is grasped from the side the arm reaches);
+    # false: WRTs run at the most likely state only
+    turn_symmetric: bool = True
 
     def thread_count(self) -> int:
         """``threads`` as a number: with auto, the cores other processes leave free now."""

@@ -79,7 +79,7 @@ def bench_plan(object_name: str = "powerdrill", level: str = "high", true_offset
     from ..backends.geometric import GeometricBackend
     from ..wrt.belief import BeliefGrid
     from ..wrt.likelihood import observation_loglik
-    from ..wrt.planner import FeasibilityCache, default_robot, planning_model, tree_feasibility
+    from ..wrt.planner import default_robot, feasibility, planning_model
     from ..wrt.search import ForwardSearch
     from ..wrt.update import update
 
@@ -97,8 +97,7 @@ def bench_plan(object_name: str = "powerdrill", level: str = "high", true_offset
         seconds = []
         for _ in range(repeats):  # the best of a few runs, each from cold planner caches
             model._loglik_cache.clear()
-            model.feasible = FeasibilityCache(default_robot())
-            model.tree_feasible = tree_feasibility(default_robot())
+            model.feasible, model.tree_feasible = feasibility(cfg, params, default_robot())
             action, info = ForwardSearch(model, horizon=h).decide(belief)
             seconds.append(info["seconds"])
         out[f"plan_h{h}_seconds"] = min(seconds)

@@ -30,7 +30,7 @@ from ..core.object_config import ObjectConfig, load_object
 from ..core.planner_config import load_planner
 from ..store.keys import cache_key, file_hash
 from ..wrt.loop import StepRecord, run_trial, sample_true_pose
-from ..wrt.planner import FeasibilityCache, default_robot, planning_model, tree_feasibility, with_search
+from ..wrt.planner import default_robot, feasibility, planning_model, with_search
 from ..wrt.precompute import object_model, omega_location
 from ..wrt.search import PlanningModel
 from .calibrate import calibration_key, resolve_transition
@@ -100,9 +100,9 @@ def _base_model(object_path: str, mtime: float, level: str) -> PlanningModel:
 
 def _fresh(base: PlanningModel, choice, goal, clock: "_Clock", robot, goal_tables=None) -> PlanningModel:
     """``base``'s stored Ω and field with this trial's parameters, goal and fresh caches."""
+    exact, tree = feasibility(base.object, choice.params, robot, clock.timed)
     return PlanningModel(object=base.object, hand=base.hand, sdf=base.sdf, omegas=base.omegas, params=choice.params,
-                         feasible=clock.timed(FeasibilityCache(robot)),
-                         tree_feasible=clock.timed(tree_feasibility(robot)), goal=goal, goal_tables=goal_tables,
+                         feasible=exact, tree_feasible=tree, goal=goal, goal_tables=goal_tables,
                          transitions=dict(choice.transitions), skipped=dict(base.skipped),
                          goal_reliability=choice.goal_reliability)
 

@@ -202,6 +202,7 @@ def run_trial(
         """Execute ``wrt`` at ``e``, update the belief; returns False if it could not run."""
         nonlocal belief, last, outcome, restart, coarse_frame
         now = models[resolution]
+        e = now.aim(wrt, e)
         if not now.feasible(wrt, e):  # F_τ(e) (§3.8.2), for every backend alike
             outcome = GraspOutcome(False, "infeasible", details={"reason": f"WRT '{wrt.name}' is infeasible at the MLS",
                                                                   "wrt": wrt.name, "mls": np.asarray(e).tolist()})
@@ -272,7 +273,7 @@ def run_trial(
 
     final_e = belief.mls(params.belief)
     if outcome is None:
-        e_goal = last[1] if last is not None and last[0] == goal.name else final_e
+        e_goal = last[1] if last is not None and last[0] == goal.name else models[resolution].aim(goal, final_e)
         try:
             outcome = backend.lift_and_check(goal, e_goal, cfg.goal)
         except InfeasibleError as exc:

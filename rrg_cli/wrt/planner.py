@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Callable
 
 import numpy as np
 
@@ -21,7 +22,7 @@ from ..robot.feasibility import feasible as robot_feasible
 from ..robot.wam import Robot
 from .belief import BeliefGrid
 from .precompute import load_omegas, object_model
-from .search import ForwardSearch, PlanningModel
+from .search import Feasible, ForwardSearch, PlanningModel
 
 STRATEGIES = ("open-loop", "rrg-goal", "rrg-info")
 
@@ -50,6 +51,52 @@ class FeasibilityCache:
             at = cell * self.resolution if self.snap else e
             self._memo[key] = bool(robot_feasible(self.robot, wrt, at).ok)
         return self._memo[key]
+
+
+# turns of a symmetric object's estimate tried, nearest first, up to a half turn each way
+TURN_STEP = 0.1  # rad. Chosen: the high grid's θ cell; the can's goal grasp is infeasible at ±0.1 about 0 beside the robot
+
+
+class SymmetricAim:
+    """F_τ for an object that looks the same turned about its vertical axis: a WRT is feasible
+    at e when ``base`` finds it so at e turned by some angle, and :meth:`aim` gives the nearest
+    such e (memoised on e rounded to ``resolution``, as ``base`` rounds it)."""
+
+    def __init__(self, base: Feasible, resolution, step: float = TURN_STEP):
+        self.base = base
+        self.resolution = np.asarray(resolution, float)
+        k = np.arange(1, int(np.floor(np.pi / step)) + 1)
+        self.turns = np.concatenate([[0.0], np.stack([k * step, -k * step], axis=1).reshape(-1)])
+        self._memo: dict = {}
+
+    def aim(self, wrt: WRTConfig, e: np.ndarray) -> np.ndarray | None:
+        """The pose nearest e (turned about z) at which ``wrt`` is feasible, or None. -> (3,)"""
+        e = np.asarray(e, float)
+        key = (wrt.name, *np.round(e / self.resolution).astype(int).tolist())
+        if key not in self._memo:
+            self._memo[key] = next((d for d in self.turns if self.base(wrt, e + [0.0, 0.0, d])), None)
+        d = self._memo[key]
+        return None if d is None else wrap_pose(e + [0.0, 0.0, d])
+
+    def __call__(self, wrt: WRTConfig, e: np.ndarray) -> bool:
+        return self.aim(wrt, e) is not None
+
+
+def wrap_pose(e: np.ndarray) -> np.ndarray:
+    """(x, y, θ) with θ in [−π, π)."""
+    return np.array([e[0], e[1], (e[2] + np.pi) % (2 * np.pi) - np.pi])
+
+
+def feasibility(cfg: ObjectConfig, params: PlannerConfig, robot: Robot,
+                wrap: Callable[[Feasible], Feasible] = lambda f: f) -> tuple[Feasible, Feasible]:
+    """Fresh F_τ for ``cfg``: exact at the search's root, coarser below it (each passed through
+    ``wrap``, e.g. a timer); turned about the axis of an object whose goal ignores θ unless
+    ``search.turn_symmetric`` is off."""
+    exact, tree = FeasibilityCache(robot), tree_feasibility(robot)
+    pair = (wrap(exact), wrap(tree))
+    if params.search.turn_symmetric and cfg.goal.theta_tol is None:
+        return SymmetricAim(pair[0], exact.resolution), SymmetricAim(pair[1], tree.resolution)
+    return pair
 
 
 def tree_feasibility(robot: Robot) -> FeasibilityCache:
@@ -87,15 +134,17 @@ def planning_model(cfg: ObjectConfig, level: str = "high", params: PlannerConfig
         omegas = {w: a for w, a in omegas.items() if w not in skipped}
     # the search offers only the WRTs with an Ω (a WRT that never touches is left out)
     planned = cfg if not skipped else cfg.model_copy(update={"wrts": [w for w in cfg.wrts if w.name in omegas]})
+    params = params or load_planner()
+    exact, tree = feasibility(cfg, params, robot or default_robot())
     planning = PlanningModel(
         object=planned,
         hand=model.hand,
         sdf=model.sdf,
         omegas=omegas,
         skipped=skipped,
-        params=params or load_planner(),
-        feasible=FeasibilityCache(robot or default_robot()),
-        tree_feasible=tree_feasibility(robot or default_robot()),
+        params=params,
+        feasible=exact,
+        tree_feasible=tree,
         goal=goal,
         goal_tables=None if coarse is None else coarse.goal_tables,
         transitions=dict(transitions or {}),

@@ -156,6 +156,13 @@ class PlanningModel:
         table = self.omegas[wrt].table
         return belief.shifted_probability(e, table.e0, table.grid, np.nonzero(cells.reshape(table.grid.shape)))
 
+    def aim(self, wrt: WRTConfig, e: np.ndarray) -> np.ndarray:
+        """Where ``wrt`` runs for the estimate e: e itself, or for a symmetric object e turned
+        about its axis to the nearest feasible angle (:class:`~rrg_cli.wrt.planner.SymmetricAim`)."""
+        turned = getattr(self.feasible, "aim", None)
+        at = None if turned is None else turned(wrt, e)
+        return np.asarray(e, float) if at is None else at
+
     def goal_ceiling(self) -> float:
         """The highest P(G) any belief can reach: the largest weight of a cell inside the goal
         tolerances (1 but for a calibrated goal grasp that fails somewhat even where it is aimed
