@@ -88,10 +88,10 @@ def calibrate(
         console.print(f"The planner can never declare success with this goal grasp: its fitted chance of success "
                       f"peaks at {win['peak']:.2f}, not above 1 − δ (planner.yaml search.delta)"
                       + (f"; it held at {rel['successes']} of {rel['samples']} poses" if rel else "")
-                      + ". Make the goal WRT hold over a wider window of poses (or narrow the goal's tolerances to "
-                      "where it holds, which the goal map then samples), then recalibrate; until then no trial is declared "
-                      "a success: the loop runs the goal grasp, undeclared, once P(G) nears that peak or at its "
-                      "last action.")
+                      + ". Make the goal WRT hold over a wider window of poses (or narrow the goal's tolerances "
+                      "to where it holds, which the goal map then samples), then recalibrate; until then no trial is "
+                      "declared a success: the loop runs the goal grasp, undeclared, once P(G) nears that peak or at "
+                      "its last action.")
     if win and win["recentre"]:
         m = win["move_xy"]
         console.print(f"The goal grasp succeeds most often with the object off its estimate (P {win['at_best']:.2f}, "

@@ -53,8 +53,10 @@ class FeasibilityCache:
         return self._memo[key]
 
 
-# turns of a symmetric object's estimate tried, nearest first, up to a half turn each way
-TURN_STEP = 0.1  # rad. Chosen: the high grid's θ cell; the can's goal grasp is infeasible at ±0.1 about 0 beside the robot
+# turns of a symmetric object's estimate tried, nearest first, up to a half turn each way.
+# Chosen: the high grid's θ cell; beside the robot the can's goal grasp is infeasible within
+# ±0.1 rad of θ = 0
+TURN_STEP = 0.1  # rad
 
 
 class SymmetricAim:
