@@ -16,6 +16,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..core import pose
 from ..core.object_config import GoalConfig, ObjectConfig, WRTConfig
 from ..core.planner_config import PlannerConfig, load_planner
 from ..robot.feasibility import feasible as robot_feasible
@@ -76,17 +77,16 @@ class SymmetricAim:
         e = np.asarray(e, float)
         key = (wrt.name, *np.round(e / self.resolution).astype(int).tolist())
         if key not in self._memo:
-            self._memo[key] = next((d for d in self.turns if self.base(wrt, e + [0.0, 0.0, d])), None)
+            self._memo[key] = next((d for d in self.turns if self.base(wrt, self._turned(e, d))), None)
         d = self._memo[key]
-        return None if d is None else wrap_pose(e + [0.0, 0.0, d])
+        return None if d is None else self._turned(e, d)
+
+    @staticmethod
+    def _turned(e: np.ndarray, d: float) -> np.ndarray:
+        return np.array([e[0], e[1], float(pose.wrap_angle(e[2] + d))])
 
     def __call__(self, wrt: WRTConfig, e: np.ndarray) -> bool:
         return self.aim(wrt, e) is not None
-
-
-def wrap_pose(e: np.ndarray) -> np.ndarray:
-    """(x, y, θ) with θ in [−π, π)."""
-    return np.array([e[0], e[1], (e[2] + np.pi) % (2 * np.pi) - np.pi])
 
 
 def feasibility(cfg: ObjectConfig, params: PlannerConfig, robot: Robot,
