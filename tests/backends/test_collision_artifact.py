@@ -41,3 +41,21 @@ def test_a_convex_mesh_needs_no_artifact():
 
     rec = precompute_collision(box_config())
     assert rec.path is None and rec.hulls == 1
+
+
+def test_the_ring_s_hulls_keep_its_hole_open():
+    """The physics collides the hulls, the belief's model the mesh: where they part, a finger
+    the model sees pass strikes a wall in the world. Each hull's surface stays within 2.5 mm of
+    the ring (V-HACD's reached 4 mm into the hole)."""
+    import numpy as np
+    import trimesh
+
+    from rrg_cli.backends.pybullet.collision import collision_hulls
+    from rrg_cli.geometry.mesh import load_object_mesh, mesh_digest
+
+    cfg = ring_config()
+    mesh = load_object_mesh(cfg)
+    for v in collision_hulls(mesh, mesh_digest(cfg), cfg.name):
+        points, _ = trimesh.sample.sample_surface(trimesh.convex.convex_hull(v), 500, seed=0)
+        outside = -trimesh.proximity.signed_distance(mesh, points)
+        assert outside.max() < 0.0025

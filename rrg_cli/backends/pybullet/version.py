@@ -5,6 +5,8 @@ the sensors are read, how the arm and fingers move, the judge's facts — so tha
 made in the old world are redone (``backends.world_fingerprint``). 2: sensors read once the
 hand has come to rest; one reorientation rule (two fingers holding). 3: guarded moves at
 5 cm/s (control.GUARDED_SPEED), not 24 cm/s. 4: the squeeze's worm drive (control.WORM_HOLD).
+5: collision hulls by CoACD (collision.COACD), within 2 mm of the mesh, not V-HACD's (4–6.5 mm
+outside it).
 """
 
-WORLD_VERSION = 4
+WORLD_VERSION = 5
