@@ -1,12 +1,15 @@
 """Collision shapes of the object (DESIGN.md §4.5): convex pieces, since Bullet collides
-convex hulls. A convex mesh is its own piece; a concave one is cut by CoACD, its bulging hulls
-re-cut, and the pieces cached as an HDF5 artifact (stage "collision") keyed by the mesh digest
-and the settings below. ``rrg precompute`` makes it
-(:func:`precompute_collision`, imported lazily by ``rrg_cli.backends``) so trials only read it.
+convex hulls. A convex mesh is its own piece; a closed concave one is cut by CoACD and its
+bulging hulls re-cut, an open one (a scan with holes) by V-HACD. The pieces are cached as an
+HDF5 artifact (stage "collision") keyed by the mesh digest and the settings below. ``rrg
+precompute`` makes it (:func:`precompute_collision`, imported lazily by ``rrg_cli.backends``)
+so trials only read it.
 """
 
 from __future__ import annotations
 
+import shutil
+import tempfile
 import time
 import warnings
 from dataclasses import dataclass
@@ -20,34 +23,64 @@ from ...geometry.mesh import load_object_mesh, mesh_digest
 from ...store import names
 from ...store.h5 import CacheMissWarning, artifact_path, open_artifact, write_array, write_artifact
 from ...store.keys import cache_key
-from .bullet import quiet_c_stdout
+from .bullet import pb, quiet_c_stdout
 
-# CoACD (Wei et al., SIGGRAPH 2022) at concavity 0.02 (its default 0.05), seeded. V-HACD (inside
-# pybullet, 200 000 voxels) was used before: measured by 2 000 surface samples per hull, its
-# hulls reached 4–6.5 mm outside the mesh on every concave shipped object (the taperoll's hole
-# 4 mm narrower, so at 1.5 cm off the thumb's back struck the far wall's top, which the App. C
-# model does not see); CoACD at 0.02 stays within 0.4–2.6 mm on all but the giant teacup (4.1),
-# with 6–70 hulls in 3–66 s.
+# A closed mesh: CoACD (Wei et al., SIGGRAPH 2022) at concavity 0.02 (its default 0.05), seeded.
+# V-HACD (inside pybullet, 200 000 voxels) was used before: measured by 2 000 surface samples
+# per hull, its hulls reached 4–6.5 mm outside the mesh on every concave shipped object (the
+# taperoll's hole 4 mm narrower, so at 1.4 cm off the thumb's back struck the far wall's top,
+# which the App. C model does not see); CoACD at 0.02 stays within 0.4–2.6 mm on all but the
+# giant teacup (4.1), with 6–70 hulls in 3–66 s.
 COACD = {"threshold": 0.02, "seed": 0}
-# Hulls whose volume reaches farther than this outside the mesh are re-cut: the mesh inside the
-# hull is halved across its longest extent and each half's hull checked again, at most
-# REFINE["depth"] times. Chosen: 2 mm, the App. C model's contact accuracy where its rays meet a
-# face at a slant; 3 halvings, 300 volume samples per hull.
+# An open mesh: V-HACD, which voxelises and so fills the holes of a scan. CoACD, which remeshes
+# it first, took 218 s and 170 hulls on the test suite's scanned mug (V-HACD 8.6 s, 38 hulls).
+# V-HACD's defaults (resolution 100 000 voxels, concavity 0.0025, 64 vertices per hull, minimum
+# hull volume 1e-4) except, chosen finer (no measurement recorded): twice the voxels and a
+# tenth of the minimum hull volume.
+VHACD = {"resolution": 200000, "concavity": 0.0025, "maxNumVerticesPerCH": 64, "minVolumePerCH": 1e-5}
+# Hulls of a closed mesh whose volume reaches farther than this outside it are re-cut: the mesh
+# inside the hull is halved across its longest extent and each half's hull checked again, at
+# most REFINE["depth"] times. Chosen: 2 mm, the App. C model's contact accuracy where its rays
+# meet a face at a slant; 3 halvings, 300 volume samples per hull.
 REFINE = {"max_bulge": 0.002, "depth": 3, "samples": 300}
 
 
-def _collision_inputs(digest: str) -> dict:
-    return {"mesh": str(digest), "coacd": dict(COACD), "refine": dict(REFINE)}
+def _collision_inputs(digest: str, closed: bool) -> dict:
+    if closed:
+        return {"mesh": str(digest), "coacd": dict(COACD), "refine": dict(REFINE)}
+    return {"mesh": str(digest), "vhacd": dict(VHACD)}
 
 
 def _coacd(mesh: trimesh.Trimesh) -> list[np.ndarray]:
-    """Convex parts of a concave mesh by CoACD. -> list of (k, 3) vertices."""
+    """Convex parts of a closed mesh by CoACD. -> list of (k, 3) vertices."""
     import coacd  # a second of import, needed only when a mesh is decomposed
 
     coacd.set_log_level("error")
     with quiet_c_stdout():  # stdout belongs to --json
         parts = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, int)), **COACD)
     return [np.asarray(v, float) for v, _ in parts if len(v) >= 4]
+
+
+def _vhacd(mesh: trimesh.Trimesh) -> list[np.ndarray]:
+    """Convex parts of an open mesh by V-HACD (inside pybullet). -> list of (k, 3) vertices."""
+    tmp = Path(tempfile.mkdtemp(prefix="rrg-vhacd-"))
+    try:
+        src, out, log = tmp / "in.obj", tmp / "out.obj", tmp / "log.txt"
+        mesh.export(src)
+        with quiet_c_stdout():  # V-HACD prints its progress bars on the C stdout
+            pb.vhacd(str(src), str(out), str(log), **VHACD)
+        hulls, cur = [], []
+        for line in out.read_text().splitlines():
+            if line.startswith("o ") and cur:
+                hulls.append(np.array(cur, float))
+                cur = []
+            elif line.startswith("v "):
+                cur.append([float(v) for v in line.split()[1:4]])
+        if cur:
+            hulls.append(np.array(cur, float))
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return [h for h in hulls if len(h) >= 4]
 
 
 def _hull_bulge(mesh: trimesh.Trimesh, hull: trimesh.Trimesh, samples: int, seed: int = 0) -> float:
@@ -87,7 +120,7 @@ def _refine_hulls(mesh: trimesh.Trimesh, hulls: list[np.ndarray], max_bulge: flo
             continue
         try:
             piece = trimesh.boolean.intersection([mesh, hull], engine="manifold")
-        except Exception:  # no boolean result: keep CoACD's hull rather than lose the part
+        except Exception:  # no boolean result: keep the hull rather than lose the part
             piece = None
         if piece is None or piece.is_empty or piece.volume <= 0:
             out.append(np.asarray(v, float))
@@ -130,10 +163,11 @@ def _read_hulls(path: Path, key: str) -> list[np.ndarray] | None:
 
 
 def _decompose(mesh: trimesh.Trimesh) -> list[np.ndarray]:
-    hulls = _coacd(mesh)
-    if not hulls:  # CoACD gave nothing usable: one hull is better than no collision at all
+    closed = mesh.is_watertight  # the bulge is measured by inside/outside, which needs a closed mesh
+    hulls = _coacd(mesh) if closed else _vhacd(mesh)
+    if not hulls:  # nothing usable: one hull is better than no collision at all
         return [np.asarray(mesh.convex_hull.vertices, float)]
-    if mesh.is_watertight:  # the bulge is measured by inside/outside, which needs a closed mesh
+    if closed:
         return _refine_hulls(mesh, hulls, REFINE["max_bulge"], REFINE["depth"], REFINE["samples"])
     return hulls
 
@@ -142,13 +176,14 @@ def _collision(mesh: trimesh.Trimesh, digest: str, stem: str) -> tuple[list[np.n
     t0 = time.perf_counter()
     if mesh.is_watertight and mesh.is_convex:
         return [np.asarray(mesh.vertices, float)], CollisionRecord(None, True, 1, time.perf_counter() - t0)
-    key = cache_key("collision", _collision_inputs(digest))
+    inputs = _collision_inputs(digest, mesh.is_watertight)
+    key = cache_key("collision", inputs)
     path = artifact_path("collision", key, stem)
     hulls = _read_hulls(path, key)
     cached = hulls is not None
     if hulls is None:
         hulls = _decompose(mesh)
-        with write_artifact(path, "collision", key, _collision_inputs(digest)) as out:
+        with write_artifact(path, "collision", key, inputs) as out:
             g = out.create_group(names.COLLISION_GROUP)
             write_array(g, names.COLLISION_VERTICES, np.concatenate(hulls).astype(np.float64))
             write_array(g, names.COLLISION_OFFSETS, np.cumsum([0] + [len(h) for h in hulls]).astype(np.int64))
@@ -157,7 +192,7 @@ def _collision(mesh: trimesh.Trimesh, digest: str, stem: str) -> tuple[list[np.n
 
 def collision_hulls(mesh: trimesh.Trimesh, digest: str, stem: str = "") -> list[np.ndarray]:
     """Convex pieces for the physics of ``mesh`` (object frame): the mesh itself if it is
-    convex, else its CoACD decomposition, cached as an HDF5 artifact keyed by the mesh digest.
+    convex, else its convex decomposition, cached as an HDF5 artifact keyed by the mesh digest.
     -> list of (k, 3) float vertex arrays."""
     return _collision(mesh, digest, stem)[0]
 
