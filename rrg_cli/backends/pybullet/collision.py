@@ -25,13 +25,16 @@ from ...store.h5 import CacheMissWarning, artifact_path, open_artifact, write_ar
 from ...store.keys import cache_key
 from .bullet import pb, quiet_c_stdout
 
-# A closed mesh: CoACD (Wei et al., SIGGRAPH 2022) at concavity 0.02 (its default 0.05), seeded.
+# A closed mesh: CoACD (Wei et al., SIGGRAPH 2022) at concavity 0.04 (its default 0.05), seeded.
 # V-HACD (inside pybullet, 200 000 voxels) was used before: measured by 2 000 surface samples
 # per hull, its hulls reached 4–6.5 mm outside the mesh on every concave shipped object (the
 # taperoll's hole 4 mm narrower, so at 1.4 cm off the thumb's back struck the far wall's top,
-# which the App. C model does not see); CoACD at 0.02 stays within 0.4–2.6 mm on all but the
-# giant teacup (4.1), with 6–70 hulls in 3–66 s.
-COACD = {"threshold": 0.02, "seed": 0}
+# which the App. C model does not see). With CoACD at 0.04 and the re-cut below: taperoll 14
+# hulls within 1.6 mm, cup 20 within 1.5, cooler 9 within 1.6, wooden bowl 62 within 2.3,
+# powerdrill 9, Brita 69 and giant teacup 118 within 3.7–4.2 (three halvings do not get every
+# hull under 2 mm). At 0.02 (taperoll 30 hulls, cup 50) a taperoll grasp took 1.4 s against
+# V-HACD's 0.66 s, at 0.04 1.0 s: each hull on the table adds its contacts to every step.
+COACD = {"threshold": 0.04, "seed": 0}
 # An open mesh: V-HACD, which voxelises and so fills the holes of a scan. CoACD, which remeshes
 # it first, took 218 s and 170 hulls on the test suite's scanned mug (V-HACD 8.6 s, 38 hulls).
 # V-HACD's defaults (resolution 100 000 voxels, concavity 0.0025, 64 vertices per hull, minimum
@@ -41,8 +44,8 @@ VHACD = {"resolution": 200000, "concavity": 0.0025, "maxNumVerticesPerCH": 64, "
 # Hulls of a closed mesh whose volume reaches farther than this outside it are re-cut: the mesh
 # inside the hull is halved across its longest extent and each half's hull checked again, at
 # most REFINE["depth"] times. Chosen: 2 mm, the App. C model's contact accuracy where its rays
-# meet a face at a slant; 3 halvings, 300 volume samples per hull.
-REFINE = {"max_bulge": 0.002, "depth": 3, "samples": 300}
+# meet a face at a slant; 3 halvings, 300 surface samples per hull.
+REFINE = {"max_bulge": 0.002, "depth": 3, "samples": 300, "sampled": "surface"}
 
 
 def _collision_inputs(digest: str, closed: bool) -> dict:
@@ -84,11 +87,11 @@ def _vhacd(mesh: trimesh.Trimesh) -> list[np.ndarray]:
 
 
 def _hull_bulge(mesh: trimesh.Trimesh, hull: trimesh.Trimesh, samples: int, seed: int = 0) -> float:
-    """How far (m) the convex ``hull`` reaches outside ``mesh``: the deepest of ``samples``
-    points drawn in the hull's volume (0 for a hull too thin to sample)."""
-    pts = trimesh.sample.volume_mesh(hull, samples, seed=seed)
-    if len(pts) == 0:
-        return 0.0
+    """How far (m) the convex ``hull`` reaches outside ``mesh``: the farthest of its vertices
+    and ``samples`` points drawn on its surface (a hull's farthest point is on its surface;
+    points drawn in its volume, as before, found 2 mm where the surface reached 4)."""
+    drawn, _ = trimesh.sample.sample_surface(hull, samples, seed=seed)
+    pts = np.vstack([hull.vertices, drawn])
     depth = trimesh.proximity.signed_distance(mesh, pts)  # positive inside the mesh
     return float(max(0.0, -depth.min()))
 

@@ -6,7 +6,8 @@ made in the old world are redone (``backends.world_fingerprint``). 2: sensors re
 hand has come to rest; one reorientation rule (two fingers holding). 3: guarded moves at
 5 cm/s (control.GUARDED_SPEED), not 24 cm/s. 4: the squeeze's worm drive (control.WORM_HOLD).
 5: collision hulls by CoACD (collision.COACD), within 2 mm of the mesh, not V-HACD's (4–6.5 mm
-outside it).
+outside it). 6: CoACD at concavity 0.04, not 0.02 (half the hulls; 0.02's made a taperoll grasp
+2.2× slower), hulls re-cut by their surface's bulge, not their volume's.
 """
 
-WORLD_VERSION = 5
+WORLD_VERSION = 6
