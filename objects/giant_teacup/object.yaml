@@ -33,8 +33,9 @@ goal:                          # Fig. 4-5
     - {sensors: [f2_prox_pad, f2_dist_pad, f2_tip], near: [0, -0.1575, 0.095], radius: 0.04}
 wrts:
   # Handle grasp from behind, i.e. from world +y at the resting θ (rpy 0, π/2 + 0.2, 0: thumb +y,
-  # palm pitched 11° down so the WAM's elbow clears the table): the palm 2.5 mm inside the
-  # handle's outer arc, F3 passes through the loop (between handle and cup), F1/F2 outside; then
+  # palm pitched 11° down so the WAM's elbow clears the table): the palm 7.5 mm inside the
+  # handle's outer arc (world 6's collision pieces, within 4 mm of the ring, not 5.5: 2.5 mm
+  # inside held at 2 of 19 offsets and not at the estimate, 7.5 mm at 4 of 19 and there), F3 passes through the loop (between handle and cup), F1/F2 outside; then
   # they close on the 1 cm ring. The fingers are opened a little (open_angle -0.1: tips ±2.3 cm
   # from the palm centre, not ±1.1 cm) so that the slanted arc enters between them, and F3 runs
   # in the middle of the 7 cm loop. The drop happens 15 cm behind the handle, clear of the ring's
@@ -44,7 +45,7 @@ wrts:
     waypoints:
       - {xyz: [-0.15, -0.15, 0.31], rpy: [0.0, 1.7708, 0.0]}
       - {xyz: [-0.15, -0.15, 0.09], rpy: [0.0, 1.7708, 0.0]}
-      - {xyz: [-0.03, -0.15, 0.07], rpy: [0.0, 1.7708, 0.0]}
+      - {xyz: [-0.025, -0.15, 0.07], rpy: [0.0, 1.7708, 0.0]}
     spread: 0.0
     close: true
     open_angle: -0.1
