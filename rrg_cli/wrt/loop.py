@@ -253,11 +253,12 @@ def run_trial(
             if last[0] == goal.name and (p := now.success(belief, last[1])) > grasp_at:
                 declared = p > 1.0 - delta
                 break
-            # ... or the goal WRT at the new most likely state: run it, then lift
-            if (p := now.success(belief, e)) > grasp_at:
-                declared = p > 1.0 - delta
+            # ... or the goal WRT at the new most likely state: run it, and judge it as above by
+            # what it sensed (declared on its prediction instead, 4 of the powerdrill's 5 declared
+            # failures at low uncertainty were such a grasp that then felt one or two contacts)
+            if now.success(belief, e) > grasp_at:
                 act(goal, e, {"values": {}}, 0.0)
-                break
+                continue
         if strategy == "open-loop" and steps:
             break
         t0 = time.perf_counter()
@@ -272,6 +273,8 @@ def run_trial(
         act(cfg.wrt(action), e, info, plan_s)
 
     final_e = belief.mls(params.belief)
+    if outcome is None and not declared and strategy != "open-loop" and last is not None and last[0] == goal.name:
+        declared = models[resolution].success(belief, last[1]) > 1.0 - delta  # the last action was a goal grasp
     if outcome is None:
         e_goal = last[1] if last is not None and last[0] == goal.name else models[resolution].aim(goal, final_e)
         try:
