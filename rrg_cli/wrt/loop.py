@@ -245,12 +245,19 @@ def run_trial(
             on_step(rec, belief)
         return True
 
+    def last_goal_p() -> float | None:
+        """P(G) of the goal grasp just run, judged with every reading so far; None when the last
+        action was no goal grasp (or the strategy, open-loop, declares nothing)."""
+        if strategy == "open-loop" or last is None or last[0] != goal.name:
+            return None
+        return models[resolution].success(belief, last[1])
+
     while len(steps) < max_actions and outcome is None:
         now = models[resolution]
         e = belief.mls(params.belief)
         if strategy != "open-loop" and steps:
             # §3.4.2: the goal WRT just run at e_last, judged with the updated belief ...
-            if last[0] == goal.name and (p := now.success(belief, last[1])) > grasp_at:
+            if (p := last_goal_p()) is not None and p > grasp_at:
                 declared = p > 1.0 - delta
                 break
             # ... or the goal WRT at the new most likely state: run it, and judge it as above by
@@ -273,8 +280,8 @@ def run_trial(
         act(cfg.wrt(action), e, info, plan_s)
 
     final_e = belief.mls(params.belief)
-    if outcome is None and not declared and strategy != "open-loop" and last is not None and last[0] == goal.name:
-        declared = models[resolution].success(belief, last[1]) > 1.0 - delta  # the last action was a goal grasp
+    if outcome is None and not declared and (p := last_goal_p()) is not None:  # max_actions ended on a goal grasp
+        declared = p > 1.0 - delta
     if outcome is None:
         e_goal = last[1] if last is not None and last[0] == goal.name else models[resolution].aim(goal, final_e)
         try:
