@@ -16,7 +16,7 @@ SCHEMA_VERSIONS = {
     "policy": 1,
     "collision": 1,
     "calibration": 2,  # 2: a transition fitted per WRT beside the pooled one
-    "trial": 2,  # an experiment's trial record (rrg_cli.experiments.results); 2: transition_source, steps' risk and resolution
+    "trial": 3,  # an experiment's trial record (rrg_cli.experiments.results); 2: transition_source, steps' risk and resolution; 3: a goal grasp judged on the pose it met (steps' p_grasp)
 }
 
 

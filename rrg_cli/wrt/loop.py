@@ -48,6 +48,8 @@ class StepRecord:
     zero_likelihood: bool = False
     risk: float = 0.0  # R_τ at e before the WRT ran: P(first touch by an unsensed part) (§5.2.1)
     resolution: str = "coarse"  # the grid the belief is on after the step (coarse or fine)
+    # a goal grasp's P(G) judged by its readings on the pose it met (what declares it); else None
+    p_grasp: float | None = None
     values: dict = field(default_factory=dict)
     belief_xy: list | None = None  # the belief summed over θ, for pictures
     # for pictures: the grid belief_xy lies on (centre, spacing, shape: it changes with the
@@ -79,15 +81,16 @@ class TrialResult:
         return d
 
 
-def observation_reading(model: PlanningModel, wrt, obs: Observation, e) -> Reading:
+def observation_reading(model: PlanningModel, wrt, obs: Observation, e, moves: bool = True) -> Reading:
     """The belief update (§3.7) of ``wrt`` executed at ``e`` with observation ``obs``,
     replayable on any grid: the pushes' transition, then the contacts, the swept path, an
-    unsensed stop and the contacts the simulation predicted but the world did not show."""
+    unsensed stop and the contacts the simulation predicted but the world did not show.
+    ``moves=False`` leaves out the transition: the readings then weigh the pose the WRT met."""
     params = model.params
     e = np.asarray(e, float)
     local = hand_points(model.hand, wrt.spread, np.full(model.hand.n_fingers, wrt.open_angle))
     stop_points = local @ obs.stop_pose[:3, :3].T + obs.stop_pose[:3, 3]
-    cpos, cnrm, cstage = observed_pushes(obs)
+    cpos, cnrm, cstage = observed_pushes(obs) if moves else (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, int))
     table = (model.goal_tables or {}).get(wrt.name) or model.omegas[wrt.name].table  # a table covering every θ
 
     def apply(b: BeliefGrid):
@@ -216,6 +219,13 @@ def run_trial(
             return False
         exec_s = time.perf_counter() - t1
         t2 = time.perf_counter()
+        p_grasp = None
+        if wrt.name == goal.name and strategy != "open-loop":
+            # G (§3.4.2) is a property of the pose the grasp met, and the goal map (App. C, and
+            # the calibration's world outcomes) is indexed by it: judged with the readings but
+            # without the squeeze's transition, which would count the grasp's push twice
+            met, impossible = observation_reading(model, wrt, obs, e, moves=False).update(belief)
+            p_grasp = 0.0 if impossible else now.success(met, np.asarray(e, float))
         r = reading(wrt, obs, np.asarray(e, float))
         belief, zero = r.update(belief)
         readings.append(r)
@@ -236,7 +246,7 @@ def run_trial(
             sensors=[c.sensor for c in obs.contacts], entropy=belief.entropy(), mean=belief.mean().tolist(),
             cov=belief.cov().tolist(), p_goal=now.success(belief, belief.mls(params.belief)),
             plan_seconds=plan_s, execute_seconds=exec_s, update_seconds=upd_s,
-            zero_likelihood=zero, risk=risk, resolution=resolution, values=info.get("values", {}),
+            zero_likelihood=zero, risk=risk, resolution=resolution, p_grasp=p_grasp, values=info.get("values", {}),
             belief_xy=belief.probs.sum(axis=2).tolist() if keep_beliefs else None,
             picture=_picture_frame(belief, backend) if keep_beliefs else None,
         )
@@ -246,11 +256,9 @@ def run_trial(
         return True
 
     def last_goal_p() -> float | None:
-        """P(G) of the goal grasp just run, judged with every reading so far; None when the last
-        action was no goal grasp (or the strategy, open-loop, declares nothing)."""
-        if strategy == "open-loop" or last is None or last[0] != goal.name:
-            return None
-        return models[resolution].success(belief, last[1])
+        """P(G) of the goal grasp just run, judged with its readings; None when the last action
+        was no goal grasp (or the strategy, open-loop, declares nothing)."""
+        return steps[-1].p_grasp if steps else None
 
     while len(steps) < max_actions and outcome is None:
         now = models[resolution]

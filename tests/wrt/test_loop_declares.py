@@ -1,4 +1,5 @@
-"""Success is declared on what the last goal grasp sensed, never on its prediction (§3.4.2)."""
+"""Success is declared on what the last goal grasp sensed, never on its prediction (§3.4.2),
+and of the pose that grasp met, not of where its squeeze may have pushed the object."""
 
 import numpy as np
 import pytest
@@ -6,7 +7,8 @@ import pytest
 from rrg_cli.backends import make_backend
 from rrg_cli.core.object_config import load_object
 from rrg_cli.core.planner_config import load_planner
-from rrg_cli.wrt.loop import run_trial
+from rrg_cli.wrt.belief import BeliefGrid
+from rrg_cli.wrt.loop import observation_reading, run_trial
 from rrg_cli.wrt.planner import planning_model, with_search
 
 
@@ -18,17 +20,35 @@ def loose_box(small_box):
     return cfg, planning_model(cfg, "high", params=with_search(load_planner(), delta=0.5))
 
 
+class _Recording:
+    """A backend that keeps every observation it returns."""
+
+    def __init__(self, backend):
+        self.backend, self.observations = backend, []
+
+    def execute(self, wrt, e):
+        self.observations.append(self.backend.execute(wrt, e))
+        return self.observations[-1]
+
+    def __getattr__(self, name):
+        return getattr(self.backend, name)
+
+
 @pytest.mark.parametrize("seed", range(6))
-def test_a_declared_success_is_one_the_final_readings_still_believe(loose_box, seed):
+def test_a_declared_success_is_one_the_last_grasp_s_readings_believe(loose_box, seed):
     cfg, model = loose_box
     rng = np.random.default_rng(seed)
     truth = np.array([rng.uniform(-0.04, 0.04), rng.uniform(-0.04, 0.04), rng.uniform(-0.3, 0.3)])
-    beliefs = []
-    result = run_trial(cfg, model, "rrg-goal", make_backend("geometric", cfg, seed=seed), truth, seed=seed,
+    beliefs = [BeliefGrid.from_preset(cfg, "high")]
+    world = _Recording(make_backend("geometric", cfg, seed=seed))
+    result = run_trial(cfg, model, "rrg-goal", world, truth, seed=seed,
                        on_step=lambda rec, belief: beliefs.append(belief))
     last = result.steps[-1]
     if last.wrt != "goal":  # lifted with no goal grasp just run: nothing to declare
         assert not result.declared_success
         return
-    believed = model.success(beliefs[-1], np.asarray(last.e))  # P(G) of that grasp, all readings in
+    # P(G) of that grasp: the belief before it, weighed by what it sensed, the object unmoved
+    met, _ = observation_reading(model, cfg.wrt("goal"), world.observations[-1], last.e, moves=False).update(beliefs[-2])
+    believed = model.success(met, np.asarray(last.e))
+    assert last.p_grasp == pytest.approx(believed)
     assert result.declared_success == (believed > 0.5), (result.declared_success, believed)
