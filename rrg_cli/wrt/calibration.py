@@ -241,23 +241,31 @@ def collect_moves(cfg: ObjectConfig, backend, level: str, trials: int, seed: int
     return moves
 
 
-# the share of the goal map's poses drawn inside the tolerances, where the planner declares
-# success and the reliability fit needs its samples; the rest cover one grid cell beyond
-GOAL_INSIDE = 2.0 / 3.0
+# the goal map's shares of poses: about the estimate (Gaussian with the narrowest preset's σ,
+# at most half the tolerance: where the belief is when the loop weighs declaring), uniform
+# inside the tolerances (where the planner declares), and over them and one grid cell beyond.
+# A grasp that holds only a few millimetres about the estimate (the Brita's and the giant
+# teacup's handle grasps, ±1 cm and ±0.1 rad in PyBullet) met 1 and 0 of 120 poses drawn
+# uniformly inside their ±5 cm, ±0.5 rad tolerances: the fit then said "never" everywhere.
+GOAL_SHARES = (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0)
 
 
 def goal_poses(cfg: ObjectConfig, level: str, count: int, seed: int) -> np.ndarray:
-    """Relative poses for the goal map: ``GOAL_INSIDE`` of them uniform inside the tolerances,
-    the rest uniform over the tolerances and one ``level`` grid cell beyond (θ over the
-    preset's grid when the goal ignores θ), in a seeded shuffled order. -> (count, 3)."""
+    """Relative poses for the goal map, :data:`GOAL_SHARES` of them about the estimate, inside
+    the tolerances and one ``level`` grid cell beyond (θ over the preset's grid when the goal
+    ignores θ), in a seeded shuffled order. -> (count, 3)."""
     rng = np.random.default_rng(seed)
     g = cfg.goal
     spacing = np.asarray(cfg.preset(level).grid.spacing, float)
     half = (np.asarray(cfg.preset(level).grid.shape) - 1) / 2.0 * spacing
     tol = np.array([g.x_tol, g.y_tol, g.theta_tol if g.theta_tol is not None else half[2]])
     reach = tol + np.array([spacing[0], spacing[1], spacing[2] if g.theta_tol is not None else 0.0])
-    inside = int(round(GOAL_INSIDE * count))
-    poses = np.concatenate([rng.uniform(-tol, tol, (inside, 3)), rng.uniform(-reach, reach, (count - inside, 3))])
+    sigma = np.minimum(np.min([p.sigma for p in cfg.uncertainty.values()], axis=0), tol / 2.0)
+    near, inside = (int(round(f * count)) for f in GOAL_SHARES[:2])
+    inside = min(inside, count - near)
+    poses = np.concatenate([np.clip(rng.normal(0.0, sigma, (near, 3)), -tol, tol),
+                            rng.uniform(-tol, tol, (inside, 3)),
+                            rng.uniform(-reach, reach, (count - near - inside, 3))])
     return poses[rng.permutation(count)]
 
 

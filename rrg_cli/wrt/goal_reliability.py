@@ -23,8 +23,10 @@ from scipy.optimize import minimize
 from ..core.object_config import GoalConfig
 
 # candidate weights of the penalty on every coefficient but the intercept (the prior that
-# success varies smoothly over the goal region); 5-fold cross-validation picks one
-PENALTIES = (0.01, 0.03, 0.1, 0.3, 1.0, 3.0)
+# success varies smoothly over the goal region); 5-fold cross-validation picks one. The two
+# smallest let a window a fifth of the tolerances wide rise to the ~0.9 it holds (0.6-0.7 at 0.01,
+# on outcomes drawn from such a window)
+PENALTIES = (0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1.0, 3.0)
 FOLDS = 5
 # the intercept's own penalty: without it a goal map whose samples all failed (or all
 # succeeded) sends it to ∓∞; with it such a map says ≈ 2 % (98 %) at its centre

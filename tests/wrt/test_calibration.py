@@ -13,7 +13,8 @@ import pytest
 from rrg_cli.core import pose
 from rrg_cli.core.object_config import GoalConfig
 from rrg_cli.core.pose import RAD_PER_METRE
-from rrg_cli.wrt.calibration import GoalSample, Move, fit_goal_scale, fit_transition, mean_loglik
+from rrg_cli.core.object_config import load_object
+from rrg_cli.wrt.calibration import GoalSample, Move, fit_goal_scale, fit_transition, goal_poses, mean_loglik
 from rrg_cli.wrt.transition import bump_poses
 
 from transition_params import COM, PARAMS
@@ -72,6 +73,19 @@ def test_goal_scale_stops_saying_success_where_the_world_fails():
                for x in xs]
     scale, agreement = fit_goal_scale(goal, samples)
     assert scale[0] == 0.5 and agreement == pytest.approx(1.0)
+
+
+def test_the_goal_map_samples_the_poses_about_the_estimate_a_narrow_grasp_needs():
+    # the Brita's handle grasp holds about ±1 cm, ±0.1 rad of its ±5 cm, ±0.5 rad tolerances:
+    # uniform draws put 1 % of the map there, a third about the estimate puts a fifth
+    cfg = load_object("brita")
+    rel = goal_poses(cfg, "high", 120, seed=1)
+    g = cfg.goal
+    assert rel.shape == (120, 3)
+    assert np.all(np.abs(rel) <= np.array([g.x_tol, g.y_tol, g.theta_tol]) + 0.01 + 0.1)  # one cell beyond at most
+    window = np.all(np.abs(rel) <= [0.01, 0.01, 0.1], axis=1)
+    assert window.sum() >= 20, window.sum()
+    assert np.array_equal(rel, goal_poses(cfg, "high", 120, seed=1))
 
 
 def test_calibrate_command_keys_and_cache(tmp_path, small_box):
