@@ -14,7 +14,7 @@ from .output import console, emit_json
 
 CONNECT_HELP = ("With --backend robot: the driver's address, HOST:PORT or unix:PATH "
                 "(docs/robot-protocol.md; e.g. where 'rrg driver serve' listens).")
-STEP_KEYS = ("wrt", "contacts", "entropy", "p_goal", "plan_seconds", "execute_seconds", "update_seconds")
+STEP_KEYS = ("wrt", "contacts", "entropy", "p_goal", "p_grasp", "plan_seconds", "execute_seconds", "update_seconds")
 
 
 def _parse_pose(text: str | None):

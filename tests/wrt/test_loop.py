@@ -85,7 +85,7 @@ def test_grasp_json_has_the_issue_keys(box_cfg, tmp_path, capsys):
     for key in ("object", "strategy", "seed", "true_pose", "success", "declared_success", "outcome", "actions",
                 "steps", "seconds"):
         assert key in out
-    assert set(out["steps"][0]) == {"wrt", "contacts", "entropy", "p_goal", "plan_seconds", "execute_seconds",
+    assert set(out["steps"][0]) == {"wrt", "contacts", "entropy", "p_goal", "p_grasp", "plan_seconds", "execute_seconds",
                                     "update_seconds"}
     lines = (tmp_path / "run" / "run.jsonl").read_text().splitlines()
     assert json.loads(lines[-1])["type"] == "outcome" and len(lines) == out["actions"] + 1
