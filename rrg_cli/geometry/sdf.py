@@ -191,3 +191,38 @@ def query(sdf: SDF, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     near = np.clip(np.rint(u).astype(np.int64), 0, shape - 1)
     normal = sdf.normals[near[:, 0], near[:, 1], near[:, 2]].astype(float)
     return dist + beyond, normal
+
+
+# --- symmetry -----------------------------------------------------------------------------
+
+# Measured on the shipped fields (4 mm voxels): turned points are interpolated between voxels,
+# which on the cup's 3 mm wall moves their distance by up to 1.9 mm (the can 0.8, the bowl
+# 1.7); the least round shipped shape, the teabox, differs by 7.5 mm a quarter turn on. Chosen:
+# three quarters of a voxel, and eight turns (a square prism differs at an eighth of a turn)
+TURN_TOLERANCE = 0.75  # voxels
+TURNS = 8
+_TURN_SAMPLES = 20_000
+
+
+def turn_invariant(sdf: SDF, tolerance: float = TURN_TOLERANCE, turns: int = TURNS) -> bool:
+    """Does the object look the same turned about the vertical axis through its frame's origin?
+
+    Checked on the field's voxels within two voxels of the surface (at most 20,000, evenly
+    picked): turned by each of ``turns`` − 1 fractions of a full turn, each keeps its signed
+    distance within ``tolerance`` voxels. A cylinder, a cup or a bowl centred on its axis is; a box,
+    a mug with a handle, or a cylinder off the origin is not.
+    """
+    near = np.argwhere(np.abs(sdf.values) <= 2.0 * sdf.spacing)
+    if len(near) == 0:
+        return False
+    near = near[np.linspace(0, len(near) - 1, min(len(near), _TURN_SAMPLES)).astype(int)]
+    pts = sdf.origin + sdf.spacing * near
+    d0 = sdf.values[near[:, 0], near[:, 1], near[:, 2]].astype(float)
+    for k in range(1, turns):
+        a = 2.0 * np.pi * k / turns
+        c, s = np.cos(a), np.sin(a)
+        turned = np.column_stack([c * pts[:, 0] - s * pts[:, 1], s * pts[:, 0] + c * pts[:, 1], pts[:, 2]])
+        d, _ = query(sdf, turned)
+        if np.max(np.abs(d - d0)) > tolerance * sdf.spacing:
+            return False
+    return True
