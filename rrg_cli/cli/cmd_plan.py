@@ -45,14 +45,14 @@ def plan(
         raise ConfigError(f"--uncertainty '{uncertainty}' is not a preset; use 'high' or 'low'.")
     cfg = load_object(object_name)  # a bad option or YAML is reported before the slow imports below
     from ..experiments.calibrate import resolve_transition
-    from ..wrt.belief import BeliefGrid
+    from ..wrt.loop import initial_belief
     from ..wrt.planner import make_planner, planning_model
 
     choice = resolve_transition(cfg, backend, transition)
     model = planning_model(cfg, uncertainty, choice.params, goal=choice.goal_of(cfg),
                            transitions=choice.transitions, goal_reliability=choice.goal_reliability)
     planner = make_planner(strategy, model, horizon, leaf)
-    belief = BeliefGrid.from_preset(cfg, uncertainty)
+    belief = initial_belief(cfg, model, uncertainty)
     action, info = planner.decide(belief)
     if action is None:
         raise ConfigError(f"{cfg.path}: no WRT is feasible at the initial estimate {info['mls']}; "

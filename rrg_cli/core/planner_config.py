@@ -20,6 +20,10 @@ class BeliefParams(Strict):
     # §3.8.3, §5.2.1: the swept path's P_free by the deepest penetration (the thesis's) or by
     # trajectories shifted by the proprioception error (sees a thin handle the path crosses)
     swept_path: Literal["deepest", "sampled"] = "deepest"
+    # an object whose goal ignores θ and that looks the same turned about its axis: 'fold'
+    # keeps its belief over x, y only (every θ on the estimate's), 'track' keeps θ as the
+    # thesis did (a θ no contact can tell, spread over the whole grid)
+    symmetric_theta: Literal["fold", "track"] = "fold"
 
 
 class TransitionParams(Strict):

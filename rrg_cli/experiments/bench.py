@@ -77,7 +77,7 @@ def bench_plan(object_name: str = "powerdrill", level: str = "high", true_offset
     swept path, contacts, transition — with a simulated observation. ``threads``: the search's
     thread count, ``swept_path`` the update's swept-path form (default: planner.yaml's each)."""
     from ..backends.geometric import GeometricBackend
-    from ..wrt.belief import BeliefGrid
+    from ..wrt.loop import initial_belief
     from ..wrt.likelihood import observation_loglik
     from ..wrt.planner import default_robot, feasibility, planning_model
     from ..wrt.search import ForwardSearch
@@ -90,7 +90,7 @@ def bench_plan(object_name: str = "powerdrill", level: str = "high", true_offset
     if swept_path is not None:
         params = params.model_copy(update={"belief": params.belief.model_copy(update={"swept_path": swept_path})})
     model = planning_model(cfg, level, params)
-    belief = BeliefGrid.from_preset(cfg, level)
+    belief = initial_belief(cfg, model, level)
     out: dict = {"object": cfg.name, "cells": belief.cells, "wrts": len(cfg.wrts), "threads": params.search.thread_count(),
                  "cores": os.cpu_count(), "swept_path": params.belief.swept_path}
     for h, repeats in ((1, 3), (2, 3), (3, 1)):

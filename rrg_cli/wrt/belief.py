@@ -166,6 +166,13 @@ class BeliefGrid:
         """The same grid with new (unnormalised, non-negative) weights."""
         return BeliefGrid.normalised(self.centre, self.spacing, weights)
 
+    def folded_theta(self) -> "BeliefGrid":
+        """The belief over x, y alone: every θ's mass moved onto the middle θ cell (the grid
+        centre's θ), for an object whose θ no contact can tell and no goal needs."""
+        probs = np.zeros(self.shape)
+        probs[:, :, (self.shape[2] - 1) // 2] = self.probs.sum(axis=2)
+        return BeliefGrid.normalised(self.centre, self.spacing, probs)
+
     # --- grid geometry ------------------------------------------------------------------
 
     @property
@@ -380,7 +387,11 @@ class BeliefGrid:
         return cls.normalised(centre, grid.spacing, probs)
 
     @classmethod
-    def from_preset(cls, obj_cfg: ObjectConfig, level: str) -> "BeliefGrid":
-        """The initial Gaussian belief of an object's uncertainty preset, at its resting pose."""
+    def from_preset(cls, obj_cfg: ObjectConfig, level: str, fold_theta: bool = False) -> "BeliefGrid":
+        """The initial Gaussian belief of an object's uncertainty preset, at its resting pose
+        (``fold_theta``: over x, y only, θ on the resting pose's, :meth:`folded_theta`)."""
         preset = obj_cfg.preset(level)
-        return cls.gaussian(obj_cfg.resting_pose, preset.sigma, preset.grid)
+        sigma = np.asarray(preset.sigma, float).copy()
+        if fold_theta:
+            sigma[2] = 0.0
+        return cls.gaussian(obj_cfg.resting_pose, sigma, preset.grid)

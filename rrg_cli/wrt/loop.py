@@ -108,6 +108,18 @@ def observation_reading(model: PlanningModel, wrt, obs: Observation, e, moves: b
     return Reading(apply)
 
 
+def folds_theta(model: PlanningModel) -> bool:
+    """Does the loop keep ``model``'s belief over x, y only? (``belief.symmetric_theta: fold``
+    and an object whose θ no contact can tell and no goal needs, ``model.turn_invariant``.)"""
+    return model.params.belief.symmetric_theta == "fold" and model.turn_invariant
+
+
+def initial_belief(cfg: ObjectConfig, model: PlanningModel, level: str) -> BeliefGrid:
+    """The belief a trial of ``cfg`` starts from: the ``level`` preset's Gaussian at the resting
+    pose, θ folded onto the resting pose's when :func:`folds_theta`."""
+    return BeliefGrid.from_preset(cfg, level, fold_theta=folds_theta(model))
+
+
 def run_trial(
     cfg: ObjectConfig,
     model: PlanningModel,
@@ -142,7 +154,8 @@ def run_trial(
     if variable:
         planners["fine"] = make_planner(strategy, fine_model, horizon, leaf)
     fine_grid = GridSpec(shape=tuple(res_params.fine_shape), spacing=tuple(res_params.fine_spacing))
-    belief = BeliefGrid.from_preset(cfg, level)
+    fold = folds_theta(model)
+    belief = initial_belief(cfg, model, level)
     coarse_frame = (belief.centre, belief.grid)  # where the coarse belief lives
     resolution = "coarse"
     readings: list[Reading] = []  # since the last reorientation, for re-filtering on a fine grid
@@ -163,6 +176,10 @@ def run_trial(
     # last action for a confidence no information can give
     ceiling = model.goal_ceiling()
     grasp_at = 1.0 - delta if ceiling >= 1.0 - delta else (1.0 - delta) * ceiling
+
+    def settle(b: BeliefGrid) -> BeliefGrid:
+        """The belief as the loop keeps it: over x, y only for a folded θ."""
+        return b.folded_theta() if fold else b
 
     def reading(wrt, obs, e) -> Reading:
         return observation_reading(model, wrt, obs, e)
@@ -186,17 +203,21 @@ def run_trial(
             if recentred is not None and border_mass(recentred, res_params.border_cells) <= res_params.back_mass:
                 belief = recentred
             else:
-                belief, resolution = coarsen(belief, *coarse_frame), "coarse"
+                belief, resolution = settle(coarsen(belief, *coarse_frame)), "coarse"
         return zero
 
     def switch_up(m) -> BeliefGrid | None:
         """The belief on the fine window centred at m (re-filtered or resampled), or None."""
         if res_params.method == "resample":
-            return resample(belief, m, fine_grid)
-        prior = (resample(restart, m, fine_grid) if restart is not None else
-                 gaussian_on(fine_grid, m, cfg.resting_pose, cfg.preset(level).sigma))
+            return settle(resample(belief, m, fine_grid))
+        if restart is not None:
+            prior = resample(restart, m, fine_grid)
+        elif fold:  # θ on the window's middle cell, as the coarse belief holds it
+            prior = gaussian_on(fine_grid, m, [*cfg.resting_pose[:2], m[2]], [*cfg.preset(level).sigma[:2], 0.0])
+        else:
+            prior = gaussian_on(fine_grid, m, cfg.resting_pose, cfg.preset(level).sigma)
         try:
-            fine, impossible = refilter(prior, readings)
+            fine, impossible = refilter(prior, readings, settle)
         except EmptyBeliefError:
             return None
         return None if impossible else fine
@@ -225,14 +246,17 @@ def run_trial(
             # the calibration's world outcomes) is indexed by it: judged with the readings but
             # without the squeeze's transition, which would count the grasp's push twice
             met, impossible = observation_reading(model, wrt, obs, e, moves=False).update(belief)
-            p_grasp = 0.0 if impossible else now.success(met, np.asarray(e, float))
+            # a folded belief holds θ on its middle cell: judged there, not at e's turn for reach
+            judged = np.array([e[0], e[1], met.centre[2]]) if fold else np.asarray(e, float)
+            p_grasp = 0.0 if impossible else now.success(met, judged)
         r = reading(wrt, obs, np.asarray(e, float))
         belief, zero = r.update(belief)
+        belief = settle(belief)
         readings.append(r)
         if wrt.kind == "reorient" and reorient_holds(obs.finger_contact):
             # the hand turns what it holds about the estimate's centre of mass (§3.10.3)
             about = pose.apply(np.asarray(e, float), model.com[None])[0, :2]
-            belief = reorient(belief, wrt.rotation, params.transition, model.com, about=about)
+            belief = settle(reorient(belief, wrt.rotation, params.transition, model.com, about=about))
             readings.clear()
             restart = belief
             if resolution == "coarse":

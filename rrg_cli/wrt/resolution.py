@@ -113,10 +113,13 @@ class Reading:
     update: Callable[[BeliefGrid], tuple[BeliefGrid, bool]]
 
 
-def refilter(prior: BeliefGrid, readings: list[Reading]) -> tuple[BeliefGrid, bool]:
-    """Run ``readings`` again from ``prior``. -> (belief, any observation impossible there)."""
+def refilter(prior: BeliefGrid, readings: list[Reading],
+             settle: Callable[[BeliefGrid], BeliefGrid] = lambda b: b) -> tuple[BeliefGrid, bool]:
+    """Run ``readings`` again from ``prior``, each result passed through ``settle`` (what the
+    loop does to a belief after an update). -> (belief, any observation impossible there)."""
     belief, impossible = prior, False
     for r in readings:
         belief, zero = r.update(belief)
+        belief = settle(belief)
         impossible |= zero
     return belief, impossible

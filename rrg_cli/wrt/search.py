@@ -17,6 +17,7 @@ import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Callable
 
 import numpy as np
@@ -26,7 +27,7 @@ from ..core.object_config import GoalConfig, ObjectConfig, WRTConfig
 from ..core.observation import reorient_holds
 from ..core.planner_config import PlannerConfig
 from ..geometry.hand import HandModel
-from ..geometry.sdf import SDF
+from ..geometry.sdf import SDF, turn_invariant
 from .artifact import OmegaArtifact
 from .belief import BeliefGrid, EmptyBeliefError
 from .clusters import canonical_contacts
@@ -93,6 +94,14 @@ class PlanningModel:
                 failed = risk_cells(self.hand, table) if self.params.search.catastrophic else None
                 self._goal_ok[w.name] = goal_weight_grid(self.goal, self.hand, table, failed, self.goal_reliability)
                 self.goal_masks[w.name] = goal_mask(self.goal, table, self._goal_ok[w.name])
+
+    @cached_property
+    def turn_invariant(self) -> bool:
+        """Is θ neither seen nor needed? The goal ignores θ and the object looks the same turned
+        about its vertical axis (:func:`~rrg_cli.geometry.sdf.turn_invariant`): no contact can
+        tell θ and every θ succeeds alike, so the loop may fold its belief over θ
+        (``belief.symmetric_theta``)."""
+        return self.goal.theta_tol is None and turn_invariant(self.sdf)
 
     @property
     def com(self) -> np.ndarray:
