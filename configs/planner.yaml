@@ -41,7 +41,7 @@ resolution:                      # §4.2, §5.2.1: the variable-resolution belie
   enabled: true                  # false: the preset's fixed grid throughout (the thesis's choice)
   fine_spacing: [0.0025, 0.0025, 0.025]  # m, m, rad: x, y at the low grid's 0.25 cm
   fine_shape: [31, 31, 41]       # ±3.9 cm, ±3.9 cm, ±0.5 rad about the estimate
-  switch_mass: 1.0e-6            # move to the fine grid when at most this lies outside it
+  switch_mass: 1.0e-4            # move to the fine grid when at most this lies outside it (P(G) off by at most this)
   back_mass: 1.0e-3              # move back when more than this lies on its border cells
   border_cells: 2
   method: refilter               # refilter: replay the observations on the fine grid | resample

@@ -84,7 +84,10 @@ class ResolutionParams(Strict):
     # known to σ ≈ 0.08 rad, long before the low grid's ±0.12 rad would hold it
     fine_spacing: tuple[float, float, float] = (0.0025, 0.0025, 0.025)
     fine_shape: tuple[int, int, int] = (31, 31, 41)
-    switch_mass: float = Field(1e-6, gt=0, lt=1, description="move to the fine grid when at most this lies outside it")
+    # the mass outside the window is dropped at the switch, so any P(G) there is off by at most
+    # this (δ is 0.1); at 10⁻⁶ the calibrated transitions' tails (10⁻⁵–10⁻⁴ of the mass 3–4 cm
+    # out after each push) let 4 of 20 cooler trials and no cup trial at high uncertainty switch
+    switch_mass: float = Field(1e-4, gt=0, lt=1, description="move to the fine grid when at most this lies outside it")
     back_mass: float = Field(1e-3, gt=0, lt=1, description="move back when more than this lies at its border")
     border_cells: int = Field(2, ge=1)
     method: Literal["refilter", "resample"] = "refilter"
