@@ -305,7 +305,7 @@ def run_trial(
             action, info = goal.name, {"values": {}}
         else:
             action, info = planners[resolution].decide(belief)
-            action = _without_gain(action, info, now, belief, e, goal.name)
+            action = goal_if_no_gain(action, info, now, belief, e, goal.name)
         plan_s = time.perf_counter() - t0
         if action is None:
             outcome = GraspOutcome(False, "infeasible", details={"reason": "no WRT is feasible at the MLS", "mls": e.tolist()})
@@ -331,7 +331,7 @@ def run_trial(
     )
 
 
-def _without_gain(action: str | None, info: dict, model: PlanningModel, belief: BeliefGrid, e: np.ndarray,
+def goal_if_no_gain(action: str | None, info: dict, model: PlanningModel, belief: BeliefGrid, e: np.ndarray,
                   goal: str) -> str | None:
     """``action``, or the goal WRT when ``search.grasp_without_gain`` and no WRT's value beats
     running the goal grasp at e now: P_b(G) there less one action's cost. The search values a
