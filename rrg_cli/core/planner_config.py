@@ -69,10 +69,6 @@ class SearchParams(Strict):
     # a WRT is feasible (a can close to the robot is grasped from the side the arm reaches);
     # false: WRTs run at the most likely state only
     turn_symmetric: bool = True
-    # when no WRT's value beats running the goal grasp now (its P(G) less one action's cost),
-    # run the goal grasp rather than the best of WRTs the search expects to lose (its readings
-    # inform the belief as RRG-Goal's do); false: the thesis's, the best WRT whatever its value
-    grasp_without_gain: bool = True
 
     def thread_count(self) -> int:
         """``threads`` as a number: with auto, the cores other processes leave free now."""

@@ -305,7 +305,6 @@ def run_trial(
             action, info = goal.name, {"values": {}}
         else:
             action, info = planners[resolution].decide(belief)
-            action = goal_if_no_gain(action, info, now, belief, e, goal.name)
         plan_s = time.perf_counter() - t0
         if action is None:
             outcome = GraspOutcome(False, "infeasible", details={"reason": "no WRT is feasible at the MLS", "mls": e.tolist()})
@@ -329,22 +328,6 @@ def run_trial(
         grid={"centre": belief.centre.tolist(), "spacing": belief.spacing.tolist(), "shape": list(belief.shape)},
         final_mls=final_e.tolist(), details=outcome.details,
     )
-
-
-def goal_if_no_gain(action: str | None, info: dict, model: PlanningModel, belief: BeliefGrid, e: np.ndarray,
-                  goal: str) -> str | None:
-    """``action``, or the goal WRT when ``search.grasp_without_gain`` and no WRT's value beats
-    running the goal grasp at e now: P_b(G) there less one action's cost. The search values a
-    WRT by the P(G) it expects H actions on, so a value below P(G) now is a loss it expects (the
-    teabox's sweeps, each pushing the light box a little, at 0.57 against 0.63)."""
-    values = info.get("values") or {}
-    search = model.params.search
-    if action is None or action == goal or not values or not search.grasp_without_gain:
-        return action
-    if model.success(belief, e) - search.action_cost >= max(values.values()):
-        info["without_gain"] = action
-        return goal
-    return action
 
 
 def _picture_frame(belief, backend) -> dict:
