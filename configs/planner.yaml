@@ -4,7 +4,6 @@ belief:
   mls_variance_cells: 0.6        # §3.4.1: Gaussian variance, in (grid spacing)²
   swept_path: deepest            # §3.8.3: deepest (the thesis's N(d; 0, σ_p²)) | sampled (shifted trajectories; sees thin parts)
   symmetric_theta: fold          # a θ-free goal on a shape alike at every turn: fold (belief over x, y) | track (the thesis's)
-  repeat_model_error: 1.0        # a WRT re-run where it just ran: model error / reading noise (variances); 0: independent (the thesis's)
 transition:                      # §3.8.5; the defaults where no 'rrg calibrate' has run
   # A world-independent prior from the PyBullet calibrations of the ten objects (20 runs of each
   # WRT): most touches leave the object within a couple of millimetres, about one in five moves

@@ -24,13 +24,6 @@ class BeliefParams(Strict):
     # keeps its belief over x, y only (every θ on the estimate's), 'track' keeps θ as the
     # thesis did (a θ no contact can tell, spread over the whole grid)
     symmetric_theta: Literal["fold", "track"] = "fold"
-    # a WRT run again where it just ran (same WRT, estimate within two proprioception σ and
-    # 0.1 rad) reads nearly the same contacts, and the App. C model's error is the same both
-    # times: the variance of that error over a reading's own noise. The k-th such reading in a
-    # row then counts (1 + r) / ((1 + k r)(1 + (k − 1) r)) of one reading (r = 1: 1, 1/3, 1/6,
-    # ...; all of them together never more than 1 + 1/r readings); 0: every reading
-    # independent, the thesis's
-    repeat_model_error: float = Field(1.0, ge=0)
 
 
 class TransitionParams(Strict):

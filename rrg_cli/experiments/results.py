@@ -38,7 +38,6 @@ STEP = pa.struct([
     ("zero_likelihood", pa.bool_()), ("values", pa.map_(_str, _f64)),
     ("risk", _f64), ("resolution", _str),  # R_τ at e; the grid the belief is on after the step
     ("p_grasp", _f64),  # a goal grasp's P(G) judged by its readings (what declares it); null otherwise
-    ("weight", _f64),  # what its reading counted: less for a WRT run again where it just ran
     # diagnostics read through the loop's observer (the belief after the step's update)
     ("true_pose", _vec), ("mls", _vec), ("p_goal_truth", _f64), ("p_box", _f64),
 ])

@@ -16,7 +16,7 @@ SCHEMA_VERSIONS = {
     "policy": 1,
     "collision": 1,
     "calibration": 3,  # 2: a transition fitted per WRT beside the pooled one; 3: a third of the goal map about the estimate
-    "trial": 4,  # an experiment's trial record (rrg_cli.experiments.results); 2: transition_source, steps' risk and resolution; 3: a goal grasp judged on the pose it met (steps' p_grasp); 4: a repeated reading's weight
+    "trial": 3,  # an experiment's trial record (rrg_cli.experiments.results); 2: transition_source, steps' risk and resolution; 3: a goal grasp judged on the pose it met (steps' p_grasp)
 }
 
 

@@ -51,7 +51,6 @@ class StepRecord:
     # a goal grasp's P(G) judged by its readings on the pose it met (what declares it); else None
     p_grasp: float | None = None
     values: dict = field(default_factory=dict)
-    weight: float = 1.0  # what the step's reading counted (:func:`repeat_weight`)
     belief_xy: list | None = None  # the belief summed over θ, for pictures
     # for pictures: the grid belief_xy lies on (centre, spacing, shape: it changes with the
     # resolution) and the object's pose after the step where the world knows it
@@ -82,31 +81,11 @@ class TrialResult:
         return d
 
 
-def repeat_weight(k: int, ratio: float) -> float:
-    """What the k-th reading in a row of one WRT at one place counts, in readings, when the
-    model's error (the same each time) has ``ratio`` times the variance of a reading's noise:
-    the information of k such readings is k / (1 + k·ratio) (in units of a noise-only reading),
-    so the k-th adds (1 + ratio) / ((1 + k·ratio)(1 + (k − 1)·ratio)) of what the first gave."""
-    if k <= 1 or ratio <= 0:
-        return 1.0
-    return (1.0 + ratio) / ((1.0 + k * ratio) * (1.0 + (k - 1) * ratio))
-
-
-def same_place(wrt_a: str, e_a, wrt_b: str, e_b, sigma: float) -> bool:
-    """Do two executions read the same contacts: one WRT, estimates within 2σ (σ: the
-    proprioception's) in x and y and 0.1 rad in θ?"""
-    d = np.asarray(e_a, float) - np.asarray(e_b, float)
-    d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
-    return wrt_a == wrt_b and bool(np.all(np.abs(d[:2]) <= 2 * sigma)) and abs(d[2]) <= 0.1
-
-
-def observation_reading(model: PlanningModel, wrt, obs: Observation, e, moves: bool = True,
-                        weight: float = 1.0) -> Reading:
+def observation_reading(model: PlanningModel, wrt, obs: Observation, e, moves: bool = True) -> Reading:
     """The belief update (§3.7) of ``wrt`` executed at ``e`` with observation ``obs``,
     replayable on any grid: the pushes' transition, then the contacts, the swept path, an
     unsensed stop and the contacts the simulation predicted but the world did not show.
-    ``moves=False`` leaves out the transition: the readings then weigh the pose the WRT met.
-    ``weight``: what the reading counts (:func:`repeat_weight`), a power of its likelihood."""
+    ``moves=False`` leaves out the transition: the readings then weigh the pose the WRT met."""
     params = model.params
     e = np.asarray(e, float)
     local = hand_points(model.hand, wrt.spread, np.full(model.hand.n_fingers, wrt.open_angle))
@@ -121,7 +100,7 @@ def observation_reading(model: PlanningModel, wrt, obs: Observation, e, moves: b
         def loglik(prior: np.ndarray) -> np.ndarray:
             return (observation_loglik(model.sdf, model.hand, cells, obs, swept=True, stop_points=stop_points,
                                        prior=prior.ravel(), swept_path=params.belief.swept_path,
-                                       grid=(b.shape, b.spacing)) + missed).reshape(prior.shape) * weight
+                                       grid=(b.shape, b.spacing)) + missed).reshape(prior.shape)
 
         res = update(b, loglik, cpos, cnrm, model.com, model.transition_for(wrt.name), cstage)
         return res.belief, res.zero_likelihood
@@ -189,8 +168,6 @@ def run_trial(
     declared = False
     outcome: GraspOutcome | None = None
     last = None  # (wrt name, e) of the last execution
-    in_a_row = 0  # executions in a row of that WRT at that place (:func:`same_place`)
-    sigma_prop = float(model.hand.config.proprioception_sigma)
     max_actions = params.search.max_actions
     delta = params.search.delta
     # a goal grasp whose measured chance of success is below 1 − δ even where the pose is known
@@ -204,8 +181,8 @@ def run_trial(
         """The belief as the loop keeps it: over x, y only for a folded θ."""
         return b.folded_theta() if fold else b
 
-    def reading(wrt, obs, e, weight) -> Reading:
-        return observation_reading(model, wrt, obs, e, weight=weight)
+    def reading(wrt, obs, e) -> Reading:
+        return observation_reading(model, wrt, obs, e)
 
     def rescale(zero: bool) -> bool:
         """Move the belief between grids (§4.2, §5.2.1). -> whether the last observation was
@@ -247,7 +224,7 @@ def run_trial(
 
     def act(wrt, e, info, plan_s):
         """Execute ``wrt`` at ``e``, update the belief; returns False if it could not run."""
-        nonlocal belief, last, outcome, restart, coarse_frame, in_a_row
+        nonlocal belief, last, outcome, restart, coarse_frame
         now = models[resolution]
         e = now.aim(wrt, e)
         if not now.feasible(wrt, e):  # F_τ(e) (§3.8.2), for every backend alike
@@ -263,18 +240,16 @@ def run_trial(
             return False
         exec_s = time.perf_counter() - t1
         t2 = time.perf_counter()
-        in_a_row = in_a_row + 1 if last is not None and same_place(*last, wrt.name, e, sigma_prop) else 1
-        weight = repeat_weight(in_a_row, params.belief.repeat_model_error)
         p_grasp = None
         if wrt.name == goal.name and strategy != "open-loop":
             # G (§3.4.2) is a property of the pose the grasp met, and the goal map (App. C, and
             # the calibration's world outcomes) is indexed by it: judged with the readings but
             # without the squeeze's transition, which would count the grasp's push twice
-            met, impossible = observation_reading(model, wrt, obs, e, moves=False, weight=weight).update(belief)
+            met, impossible = observation_reading(model, wrt, obs, e, moves=False).update(belief)
             # a folded belief holds θ on its middle cell: judged there, not at e's turn for reach
             judged = np.array([e[0], e[1], met.centre[2]]) if fold else np.asarray(e, float)
             p_grasp = 0.0 if impossible else now.success(met, judged)
-        r = reading(wrt, obs, np.asarray(e, float), weight)
+        r = reading(wrt, obs, np.asarray(e, float))
         belief, zero = r.update(belief)
         belief = settle(belief)
         readings.append(r)
@@ -295,7 +270,7 @@ def run_trial(
             sensors=[c.sensor for c in obs.contacts], entropy=belief.entropy(), mean=belief.mean().tolist(),
             cov=belief.cov().tolist(), p_goal=now.success(belief, belief.mls(params.belief)),
             plan_seconds=plan_s, execute_seconds=exec_s, update_seconds=upd_s,
-            zero_likelihood=zero, risk=risk, resolution=resolution, p_grasp=p_grasp, values=info.get("values", {}), weight=weight,
+            zero_likelihood=zero, risk=risk, resolution=resolution, p_grasp=p_grasp, values=info.get("values", {}),
             belief_xy=belief.probs.sum(axis=2).tolist() if keep_beliefs else None,
             picture=_picture_frame(belief, backend) if keep_beliefs else None,
         )
