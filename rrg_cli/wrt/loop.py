@@ -207,16 +207,17 @@ def run_trial(
         return zero
 
     def switch_up(m) -> BeliefGrid | None:
-        """The belief on the fine window centred at m (re-filtered or resampled), or None."""
-        if res_params.method == "resample":
-            return settle(resample(belief, m, fine_grid))
-        if restart is not None:
-            prior = resample(restart, m, fine_grid)
-        elif fold:  # θ on the window's middle cell, as the coarse belief holds it
-            prior = gaussian_on(fine_grid, m, [*cfg.resting_pose[:2], m[2]], [*cfg.preset(level).sigma[:2], 0.0])
-        else:
-            prior = gaussian_on(fine_grid, m, cfg.resting_pose, cfg.preset(level).sigma)
+        """The belief on the fine window centred at m (re-filtered or resampled), or None when
+        the window holds none of it (the belief since the last reorientation can lie elsewhere)."""
         try:
+            if res_params.method == "resample":
+                return settle(resample(belief, m, fine_grid))
+            if restart is not None:
+                prior = resample(restart, m, fine_grid)
+            elif fold:  # θ on the window's middle cell, as the coarse belief holds it
+                prior = gaussian_on(fine_grid, m, [*cfg.resting_pose[:2], m[2]], [*cfg.preset(level).sigma[:2], 0.0])
+            else:
+                prior = gaussian_on(fine_grid, m, cfg.resting_pose, cfg.preset(level).sigma)
             fine, impossible = refilter(prior, readings, settle)
         except EmptyBeliefError:
             return None
