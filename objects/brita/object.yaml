@@ -90,6 +90,9 @@ wrts:
     spread: 0.0
     close: true
     open_angle: -0.3
+  # No top-down grasp across the handle's top strut: closing on the 1.8 cm strut of a 25 cm jug
+  # shoved or tipped it 10–28 cm in 8 of 20 low-uncertainty trials (RRG-Info, PyBullet), which
+  # the calibration, drawn over the high preset where it mostly misses the strut, never saw.
   # Sweep along world -y (object +x at the resting θ = -π/2) across the ±12 cm region at low
   # height (§3.10.4): palm leading, pitched 45° down (rpy 3π/4, 0, π/2) so the wrist rides above
   # and behind the palm and both ends stay in reach; fingers held closed.
@@ -102,17 +105,6 @@ wrts:
     spread: 0.0
     close: false
     open_angle: 1.5
-  # Top-down across the handle's top strut (yaw π/2: fingers close along x on the 1.8 cm strut):
-  # localises x and θ.
-  - name: info4
-    kind: info
-    waypoints:
-      - {xyz: [0, -0.1, 0.45], rpy: [3.1416, 0.0, 1.5708]}
-      - {xyz: [0, -0.1, 0.36], rpy: [3.1416, 0.0, 1.5708]}
-      - {xyz: [0, -0.1, 0.27], rpy: [3.1416, 0.0, 1.5708]}
-    spread: 0.0
-    close: true
-    open_angle: -0.2
 uncertainty:
   high: {sigma: [0.05, 0.05, 0.5236], grid: {shape: [31, 31, 25], spacing: [0.01, 0.01, 0.1]}}
   low:  {sigma: [0.01, 0.01, 0.0524], grid: {shape: [31, 31, 25], spacing: [0.0025, 0.0025, 0.01]}}
