@@ -202,10 +202,11 @@ def test_powerdrill_has_the_five_wrts_of_fig_4_3():
     assert not sweep.close and sweep.open_angle >= 1.0
 
 
-def test_brita_has_seven_wrts():
+def test_brita_has_six_wrts_and_none_across_its_handle_strut():
     cfg, _ = obj("brita")
     kinds = [w.kind for w in cfg.wrts]
-    assert len(cfg.wrts) == 7
+    assert len(cfg.wrts) == 6
+    assert "info4" not in {w.name for w in cfg.wrts}  # it shoved or tipped the jug (objects/brita)
     assert kinds.count("goal") == 1 and kinds.count("reorient") == 1 and kinds.count("sweep") == 1
     assert {"info1", "info2", "info3", "info3_reorient"} <= {w.name for w in cfg.wrts}
 
