@@ -387,11 +387,7 @@ class BeliefGrid:
         return cls.normalised(centre, grid.spacing, probs)
 
     @classmethod
-    def from_preset(cls, obj_cfg: ObjectConfig, level: str, fold_theta: bool = False) -> "BeliefGrid":
-        """The initial Gaussian belief of an object's uncertainty preset, at its resting pose
-        (``fold_theta``: over x, y only, θ on the resting pose's, :meth:`folded_theta`)."""
+    def from_preset(cls, obj_cfg: ObjectConfig, level: str) -> "BeliefGrid":
+        """The initial Gaussian belief of an object's uncertainty preset, at its resting pose."""
         preset = obj_cfg.preset(level)
-        sigma = np.asarray(preset.sigma, float).copy()
-        if fold_theta:
-            sigma[2] = 0.0
-        return cls.gaussian(obj_cfg.resting_pose, sigma, preset.grid)
+        return cls.gaussian(obj_cfg.resting_pose, preset.sigma, preset.grid)

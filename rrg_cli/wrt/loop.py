@@ -117,7 +117,8 @@ def folds_theta(model: PlanningModel) -> bool:
 def initial_belief(cfg: ObjectConfig, model: PlanningModel, level: str) -> BeliefGrid:
     """The belief a trial of ``cfg`` starts from: the ``level`` preset's Gaussian at the resting
     pose, θ folded onto the resting pose's when :func:`folds_theta`."""
-    return BeliefGrid.from_preset(cfg, level, fold_theta=folds_theta(model))
+    belief = BeliefGrid.from_preset(cfg, level)
+    return belief.folded_theta() if folds_theta(model) else belief
 
 
 def run_trial(
@@ -212,13 +213,9 @@ def run_trial(
         try:
             if res_params.method == "resample":
                 return settle(resample(belief, m, fine_grid))
-            if restart is not None:
-                prior = resample(restart, m, fine_grid)
-            elif fold:  # θ on the window's middle cell, as the coarse belief holds it
-                prior = gaussian_on(fine_grid, m, [*cfg.resting_pose[:2], m[2]], [*cfg.preset(level).sigma[:2], 0.0])
-            else:
-                prior = gaussian_on(fine_grid, m, cfg.resting_pose, cfg.preset(level).sigma)
-            fine, impossible = refilter(prior, readings, settle)
+            prior = (resample(restart, m, fine_grid) if restart is not None else
+                     gaussian_on(fine_grid, m, cfg.resting_pose, cfg.preset(level).sigma))
+            fine, impossible = refilter(settle(prior), readings, settle)
         except EmptyBeliefError:
             return None
         return None if impossible else fine
