@@ -17,7 +17,7 @@ from ..core.errors import ConfigError
 from ..core.object_config import ObjectConfig
 from ..core.planner_config import PlannerConfig, TransitionParams, load_planner
 from ..core.robot_config import load_robot
-from ..wrt.calibration import calibrate, fit_reliability, scaled_goal
+from ..wrt.calibration import GoalSample, calibrate, fit_reliability, scaled_goal
 from ..wrt.goal_reliability import GoalReliability
 from ..wrt.calibration_artifact import CalibrationRecord, calibration_location, read_calibration, write_calibration
 from ..wrt.precompute import hand_layout, object_model
@@ -147,22 +147,40 @@ RECENTRE_FRACTION = 0.2
 RECENTRE_MIN_SUCCESSES = 10  # a window needs grasps that held (the giant teacup's 1 of 120 has none)
 
 
+def held_centre(samples: list[GoalSample]) -> np.ndarray | None:
+    """The centre of the goal grasp's holding window: the median relative pose e⁻¹·w (θ wrapped)
+    of the goal map's grasps that held, per axis. -> (3,), None when fewer than
+    RECENTRE_MIN_SUCCESSES held.
+
+    The data, not the fit: the logistic fit's peak can lie where no grasp held. The Brita's
+    (world 6, seed 0: 14 of 120 held, their median within 1 mm and 0.02 rad of 0) peaked at
+    (−1.3 cm, −0.6 cm, −0.13 rad); its goal WRT moved there held in 0 of 120."""
+    held = np.array([s.rel for s in samples if s.world], float).reshape(-1, 3)
+    if len(held) < RECENTRE_MIN_SUCCESSES:
+        return None
+    held[:, 2] = (held[:, 2] + np.pi) % (2 * np.pi) - np.pi
+    return np.median(held, axis=0)
+
+
 def goal_window(cfg: ObjectConfig, rec: CalibrationRecord) -> dict:
-    """Where the calibrated goal grasp holds: the centre of its holding window (the relative
-    pose e⁻¹·w averaged over the tolerance box, weighted by the fitted chance of success), P
-    there and at the estimate, the move of the goal WRT's waypoints (object frame) that would
-    put that centre at the estimate, and its peak P: success can be declared only if that
-    exceeds 1 − δ (planner.yaml search.delta). {} without a goal map."""
+    """Where the calibrated goal grasp holds: the centre of its holding window
+    (:func:`held_centre`), the fitted P there and at the estimate, the move of the goal WRT's
+    waypoints (object frame) that would put that centre at the estimate, and the fit's peak P:
+    success can be declared only if that exceeds 1 − δ (planner.yaml search.delta). {} without
+    a goal map."""
     if not rec.goal:
         return {}
     fit = fit_reliability(cfg, rec.settings.get("level", "high"), rec.goal)
     symmetric = cfg.goal.theta_tol is None
-    centre, at_best = fit.window_centre(symmetric=symmetric)
+    held = held_centre(rec.goal)
+    centre = np.zeros(3) if held is None else held
+    if symmetric:
+        centre[2] = 0.0
+    at_best = float(fit(centre[None])[0])
     _, peak = fit.peak(symmetric=symmetric)
     delta = load_planner().search.delta
     at_centre = fit.summary()["at_centre"]
-    recentre = bool(fit.successes >= RECENTRE_MIN_SUCCESSES and at_best >= at_centre
-                    and np.any(np.abs(centre) >= RECENTRE_FRACTION * fit.scale))
+    recentre = bool(held is not None and np.any(np.abs(centre) >= RECENTRE_FRACTION * fit.scale))
     # the hand relative to the object in the best case is r*⁻¹·H: translate by −R(−θ*)·t*, turn by −θ*
     c, s = np.cos(-centre[2]), np.sin(-centre[2])
     move = -np.array([c * centre[0] - s * centre[1], s * centre[0] + c * centre[1]])

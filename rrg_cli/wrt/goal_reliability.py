@@ -31,7 +31,7 @@ FOLDS = 5
 # the intercept's own penalty: without it a goal map whose samples all failed (or all
 # succeeded) sends it to ∓∞; with it such a map says ≈ 2 % (98 %) at its centre
 INTERCEPT_PENALTY = 0.05
-# poses per axis of the tolerance box over which the holding window is averaged (odd: 0 is one)
+# poses per axis of the tolerance box over which the peak is sought (odd: 0 is one)
 WINDOW_STEPS = 21
 
 
@@ -78,16 +78,6 @@ class GoalReliability:
         p = self(rel)
         k = int(np.argmax(p))
         return rel[k], float(p[k])
-
-    def window_centre(self, symmetric: bool = False, steps: int = WINDOW_STEPS) -> tuple[np.ndarray, float]:
-        """The centre of the goal grasp's holding window: the mean relative pose over the
-        tolerance box weighted by the chance of success, on a grid of ``steps`` poses per axis
-        (θ held at 0 for an object ``symmetric`` about z): ((3,) e⁻¹·w, P there). A goal grasp
-        whose window is centred far from 0 holds about a line other than its WRT's."""
-        rel = _box_grid(self.scale, symmetric, steps)
-        p = self(rel)
-        centre = p @ rel / max(float(p.sum()), 1e-12)  # flat axes stay at 0, a lopsided window shows
-        return centre, float(self(centre[None])[0])
 
 
 def _box_grid(scale: np.ndarray, symmetric: bool, steps: int) -> np.ndarray:

@@ -66,11 +66,6 @@ def test_p_goal_weighs_each_cell_by_its_measured_chance():
 def test_a_grasp_that_holds_off_its_line_is_found_and_the_move_that_recentres_it_given():
     # the world's grasp holds for object offsets of -2 to +14 mm in y: it is centred at +6 mm
     rel, contacts, world = _samples(300, 2, lambda r: np.abs(r[:, 1] - 0.006) < 0.008)
-    fit = fit_goal_reliability(GOAL, 0.3, rel, contacts, world)
-    best, p = fit.window_centre()
-    assert abs(best[1] - 0.006) <= 0.003 and abs(best[0]) <= 0.003, best
-    assert p > fit(np.zeros((1, 3)))[0]
-
     from rrg_cli.core.object_config import load_object
     from rrg_cli.experiments.calibrate import goal_window
     from rrg_cli.wrt.calibration import GoalSample
@@ -78,7 +73,8 @@ def test_a_grasp_that_holds_off_its_line_is_found_and_the_move_that_recentres_it
     cfg = load_object("box").model_copy(update={"goal": GOAL})
     samples = [GoalSample(r, bool(w), "success" if w else "missed", True) for r, w in zip(rel, world)]
     win = goal_window(cfg, SimpleNamespace(goal=samples, settings={"level": "high"}))
-    assert win["recentre"]
+    assert abs(win["best_rel"][1] - 0.006) <= 0.003 and abs(win["best_rel"][0]) <= 0.003, win
+    assert win["recentre"] and win["at_best"] > win["at_centre"]
     # the hand moves to where the object sat when the grasp held: −y in the object frame
     assert abs(win["move_xy"][1] + 0.006) <= 0.003 and abs(win["move_xy"][0]) <= 0.003, win
 
@@ -106,7 +102,26 @@ def test_a_grasp_that_rarely_holds_is_reported_as_never_declarable():
         rel, contacts, world = _samples(120, 4, holds)
         fit = fit_goal_reliability(GOAL, 0.3, rel, contacts, world)
         where, peak = fit.peak()
-        assert peak >= fit.window_centre()[1] - 1e-12 and peak == pytest.approx(float(fit(where[None])[0]))
+        assert peak >= fit(np.zeros((1, 3)))[0] - 1e-12 and peak == pytest.approx(float(fit(where[None])[0]))
         samples = [GoalSample(r, bool(w), "success" if w else "missed", True) for r, w in zip(rel, world)]
         win = goal_window(cfg, SimpleNamespace(goal=samples, settings={"level": "high"}))
         assert win["declarable"] is declarable, (win["peak"], int(world.sum()))
+
+
+def test_the_advice_to_move_a_grasp_follows_where_it_held_not_the_fits_peak():
+    # the Brita's goal map in world 6 (rrg calibrate --object brita, seed 0): 14 of 120 held, about
+    # the estimate; the fit peaks 1.3 cm, 0.6 cm and 0.13 rad away, where the grasp moved held 0 of 120
+    from pathlib import Path
+
+    from rrg_cli.core.object_config import load_object
+    from rrg_cli.experiments.calibrate import goal_window
+    from rrg_cli.wrt.calibration import GoalSample
+
+    data = np.load(Path(__file__).parent / "data" / "brita_goal_map.npz")
+    samples = [GoalSample(r, bool(w), "success" if w else "missed", bool(c))
+               for r, w, c in zip(data["rel"], data["world"], data["contacts"])]
+    cfg = load_object("brita")
+    win = goal_window(cfg, SimpleNamespace(goal=samples, settings={"level": "high"}))
+    fit_peak, _ = fit_goal_reliability(cfg.goal, 1.2, data["rel"], data["contacts"], data["world"]).peak()
+    assert np.abs(fit_peak[:2]).max() > 0.005  # the fit's peak is off where the grasps held ...
+    assert not win["recentre"] and np.abs(win["move_xy"]).max() < 0.003, win  # ... the advice is not
