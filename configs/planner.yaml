@@ -19,6 +19,11 @@ transition:                      # §3.8.5; the defaults where no 'rrg calibrate
   support: [0.02, 0.2]           # sample w' up to 2 cm / 0.2 rad away
   reorient_fail_base: 0.05       # §3.10.3: failure probability of a reorient at zero covariance
   reorient_fail_per_std: 2.0     # ... grows with the belief's normalised std (per metre)
+  # Not in the thesis: a squeeze (fingers closing on opposite sides) that turns a light object
+  # into line with the hand, with probability align_p, to the relative angle align_theta from the
+  # pose the WRT ran at. 0 here (the thesis's model); 'rrg calibrate' measures it in the goal map
+  align_p: 0.0
+  align_theta: 0.0               # rad
 clustering:                      # §3.8.4
   match_distance: 0.02           # m, contact positions on the object
   match_angle: 0.5236            # rad, contact normals (30°)

@@ -40,6 +40,13 @@ class TransitionParams(Strict):
     support: tuple[float, float]
     reorient_fail_base: float = Field(ge=0, le=1)
     reorient_fail_per_std: float = Field(ge=0)
+    # Not in the thesis: fingers closing on opposite sides of a light object turn it into line
+    # with the hand. With probability align_p such a squeeze leaves the object at relative angle
+    # align_theta to the pose the WRT ran at (turned about its centre of mass); the rest of the
+    # time the bump model above holds. 0 (the thesis's model) unless rrg calibrate measures it
+    # in the goal map (wrt/calibration.py::fit_alignment).
+    align_p: float = Field(0.0, ge=0, le=1)
+    align_theta: float = 0.0
 
 
 class ClusteringParams(Strict):

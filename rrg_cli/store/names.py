@@ -60,3 +60,5 @@ CAL_GOAL_REL = "rel"  # dataset (g, 3): relative pose e⁻¹·w before the grasp
 CAL_GOAL_WORLD = "world"  # dataset (g,) bool: the world's judge
 CAL_GOAL_OUTCOME = "outcome"  # dataset (g,) str
 CAL_GOAL_CONTACTS = "contacts_ok"  # dataset (g,) bool: the App. C simulation has the contacts
+CAL_GOAL_SQUEEZED = "squeezed"  # dataset (g,) bool: the fingers closed on opposite sides
+CAL_GOAL_AFTER = "after"  # dataset (g, 3): relative pose once the fingers closed (NaN: not run)

@@ -37,7 +37,7 @@ from ..geometry.sensors import reported_contacts
 from ..geometry.sweep import ObjectScene, simulate, waypoint_matrices
 from .goal import contacts_met
 from .goal_reliability import GoalReliability, fit_goal_reliability
-from .transition import STAY_ZONE, observed_pushes
+from .transition import STAY_ZONE, observed_pushes, squeezed
 
 # a move without any sensed push larger than this (m, normalised) is an unsensed shove: the
 # transition model cannot explain it (it predicts no motion) and it is left out of the fit
@@ -83,6 +83,8 @@ class GoalSample:
     world: bool  # the world's judge (held, inside, contacts)
     outcome: str
     contacts_ok: bool  # the App. C simulation at r has the required contacts
+    squeezed: bool = False  # the fingers closed on opposite sides (transition.squeezed)
+    after: np.ndarray | None = None  # (3,) the relative pose once the fingers had closed (None: not run)
 
 
 @dataclass
@@ -294,15 +296,50 @@ def collect_goal(cfg: ObjectConfig, backend, scene: ObjectScene, hand: HandModel
     out = []
     for i, r in enumerate(rel):
         backend.reset(pose.compose(e, r))
+        sq, after = False, None
         try:
+            # run first to read the contacts; lift_and_check grasps with this execution
+            _, cnrm, cstage = observed_pushes(backend.execute(cfg.goal_wrt, e))
+            sq = squeezed(cnrm, cstage)
             res = backend.lift_and_check(cfg.goal_wrt, e, cfg.goal)
             world, outcome = bool(res.success), res.outcome
+            after = None if res.relative_pose is None else np.asarray(res.relative_pose, float).reshape(3)
         except InfeasibleError:
             world, outcome = False, "infeasible"
-        out.append(GoalSample(np.asarray(r, float), world, outcome, bool(sim_ok[i])))
+        out.append(GoalSample(np.asarray(r, float), world, outcome, bool(sim_ok[i]), sq, after))
         if on_step:
             on_step(i)
     return out
+
+
+# a squeeze aligned the object when it left it within this of the common angle. Chosen: squeezed
+# goal grasps in PyBullet left the teabox within 0.01 rad of the hand (RRG-Goal trial records)
+ALIGN_TOL = 0.02  # rad
+ALIGN_MIN_SQUEEZES = 10  # squeezes that started farther than ALIGN_TOL from it, to measure it at all
+ALIGN_MIN_ALIGNED = 3  # fewer aligned ones are chance
+
+
+def fit_alignment(samples: list[GoalSample]) -> tuple[float, float]:
+    """How often a squeeze of the goal grasp turns the object into line with the hand, and to
+    which relative angle: (align_p, align_theta) of TransitionParams; (0, 0) when the goal
+    map's squeezes do not show it.
+
+    The angle is the densest ALIGN_TOL-window of the squeezed grasps' angles after closing;
+    align_p the share of the squeezes that began outside that window and ended in it, counted
+    against one more (the fit claims no more than it saw)."""
+    sq = [s for s in samples if s.squeezed and s.after is not None]
+    if not sq:
+        return 0.0, 0.0
+    after = pose.wrap_angle(np.array([s.after[2] for s in sq], float))
+    before = pose.wrap_angle(np.array([s.rel[2] for s in sq], float))
+    near = np.abs(pose.wrap_angle(after[:, None] - after[None, :])) <= ALIGN_TOL
+    centre = float(np.median(after[near[int(np.argmax(near.sum(axis=1)))]]))
+    started_off = np.abs(pose.wrap_angle(before - centre)) > ALIGN_TOL
+    ended_on = np.abs(pose.wrap_angle(after - centre)) <= ALIGN_TOL
+    aligned = int(np.sum(started_off & ended_on))
+    if started_off.sum() < ALIGN_MIN_SQUEEZES or aligned < ALIGN_MIN_ALIGNED:
+        return 0.0, 0.0
+    return aligned / (int(started_off.sum()) + 1), centre
 
 
 def scaled_goal(goal: GoalConfig, scale) -> GoalConfig:
@@ -373,6 +410,11 @@ def calibrate(cfg: ObjectConfig, backend, scene: ObjectScene, hand: HandModel, s
                                            fitted=PER_WRT)
     goal = collect_goal(cfg, backend, scene, hand, level, goal_trials, seed + 1,
                         None if on_step is None else (lambda i: on_step("goal")))
+    align_p, align_theta = fit_alignment(goal) if cfg.goal.theta_tol is not None else (0.0, 0.0)
+    if align_p > 0:  # θ that matters only: a goal that ignores it cannot be helped by lining it up
+        name = cfg.goal_wrt.name
+        own, ll = per_wrt.get(name, (params, fitted_ll))
+        per_wrt[name] = (own.model_copy(update={"align_p": align_p, "align_theta": align_theta}), ll)
     world = np.array([s.world for s in goal], bool)
     nominal = float(np.mean(goal_predictions(cfg.goal, goal) == world)) if goal else float("nan")
     scale, agreement = fit_goal_scale(cfg.goal, goal) if goal else ((1.0, 1.0, 1.0), float("nan"))

@@ -83,6 +83,9 @@ def write_calibration(path: Path, key: str, cal: Calibration, settings: dict, co
         write_array(h, names.CAL_GOAL_WORLD, np.array([s.world for s in cal.goal], bool))
         h.create_dataset(names.CAL_GOAL_OUTCOME, data=np.array([s.outcome for s in cal.goal], dtype="S"))
         write_array(h, names.CAL_GOAL_CONTACTS, np.array([s.contacts_ok for s in cal.goal], bool))
+        write_array(h, names.CAL_GOAL_SQUEEZED, np.array([s.squeezed for s in cal.goal], bool))
+        write_array(h, names.CAL_GOAL_AFTER, np.array([np.full(3, np.nan) if s.after is None else s.after
+                                                       for s in cal.goal], float).reshape(-1, 3))
 
 
 def read_calibration(path: Path, key: str) -> CalibrationRecord | None:
@@ -104,8 +107,10 @@ def read_calibration(path: Path, key: str) -> CalibrationRecord | None:
             moves = [Move(w, before[i], after[i], pos[off[i]:off[i + 1]], nrm[off[i]:off[i + 1]],
                           stage[off[i]:off[i + 1]]) for i, w in enumerate(wrts)]
             outcomes = [o.decode() for o in h[names.CAL_GOAL_OUTCOME][()]]
-            goal = [GoalSample(r, bool(w), o, bool(c)) for r, w, o, c in
-                    zip(h[names.CAL_GOAL_REL][()], h[names.CAL_GOAL_WORLD][()], outcomes, h[names.CAL_GOAL_CONTACTS][()])]
+            goal = [GoalSample(r, bool(w), o, bool(c), bool(q), None if np.isnan(a).any() else a)
+                    for r, w, o, c, q, a in zip(h[names.CAL_GOAL_REL][()], h[names.CAL_GOAL_WORLD][()], outcomes,
+                                                h[names.CAL_GOAL_CONTACTS][()], h[names.CAL_GOAL_SQUEEZED][()],
+                                                h[names.CAL_GOAL_AFTER][()])]
             params = TransitionParams.model_validate(result["params"])
             per_wrt = {w: TransitionParams.model_validate(v["params"]) for w, v in result.get("per_wrt", {}).items()}
             scale = tuple(float(v) for v in result["goal_scale"])

@@ -102,7 +102,7 @@ def observation_reading(model: PlanningModel, wrt, obs: Observation, e, moves: b
                                        prior=prior.ravel(), swept_path=params.belief.swept_path,
                                        grid=(b.shape, b.spacing)) + missed).reshape(prior.shape)
 
-        res = update(b, loglik, cpos, cnrm, model.com, model.transition_for(wrt.name), cstage)
+        res = update(b, loglik, cpos, cnrm, model.com, model.transition_for(wrt.name), cstage, ran_at=float(e[2]))
         return res.belief, res.zero_likelihood
 
     return Reading(apply)

@@ -268,7 +268,9 @@ class ForwardSearch:
         from . import kernels  # numba: imported when first needed
 
         cpos, cnrm, cstage = self.model.canonical_pushes(wrt.name, br.canonical_cell)
-        mass = transition_mass(shifted, cpos, cnrm, self.model.com, self.model.transition_for(wrt.name), cstage)
+        e0 = self.model.omegas[wrt.name].table.e0  # in the e₀-frame τ ran at e₀
+        mass = transition_mass(shifted, cpos, cnrm, self.model.com, self.model.transition_for(wrt.name), cstage,
+                               ran_at=float(e0[2]))
         ll = self.model.cell_loglik(wrt.name, br.canonical_cell, mass)
         w = np.empty(mass.size)
         # the cells cell_loglik computes for this mass, and only those (others may hold values

@@ -19,6 +19,10 @@ axis of opposition are scaled so that the sides balance, the hand holding the ob
 than shoving it, and only what does not oppose (and the couple of offset fingers) moves it;
 ``squeeze: unit`` counts every finger as one unit push.
 
+A squeeze may also align the object with the hand (``align_p``, measured by ``rrg calibrate``,
+0 in the thesis's model): that share of the belief is turned about the centre of mass to the
+relative angle ``align_theta`` from the pose the WRT ran at, then blurred by σ_s.
+
 Both Gaussians are truncated to the support box (default 2 cm, 2 cm, 0.2 rad, widened to 2σ
 when σ grows past half of it) and are separable in x, y, θ, so the "stays" part is three
 1-D filters, and the "bumped" part splats each cell's mass at its w_b and then filters. Mass
@@ -186,8 +190,43 @@ def spread_sigmas(params: TransitionParams, bump: float) -> tuple[float, float]:
     return params.sigma_stay + grow, params.sigma_bump + grow
 
 
+def squeezed(contacts_nrm: np.ndarray, stages: np.ndarray | None) -> bool:
+    """Did fingers close on opposite sides of the object? (two finger pushes or more, some of
+    them opposing: :func:`squeeze_weights` scales one below 1). contacts_nrm: (k, 3) outward
+    normals; stages: (k,) as :func:`push_forces` (None: all the arm's, no squeeze)."""
+    if stages is None:
+        return False
+    fingers = np.asarray(stages, int).reshape(-1) >= 1
+    if fingers.sum() < 2:
+        return False
+    return bool(np.any(squeeze_weights(_unit_pushes(contacts_nrm)[fingers]) < 1.0))
+
+
+def aligned_mass(belief: BeliefGrid, theta: float, com) -> np.ndarray:
+    """Every pose of the belief turned about its centre of mass ``com`` ((3,) object frame) to
+    the angle ``theta``, on the same grid. -> (nx, ny, nθ), the belief's mass less what lands
+    off the grid."""
+    from . import kernels  # numba: imported when first needed
+
+    com = np.asarray(com, float).reshape(3)
+    shape, spacing = belief.shape, belief.spacing
+    half = (np.asarray(shape, float) - 1.0) / 2.0
+    angles = belief.centre[2] + (np.arange(shape[2]) - half[2]) * spacing[2]
+    turn = wrap_angle(theta - angles)  # (nθ,): a slice's turn depends on its angle alone
+    gx = np.cos(angles) * com[0] - np.sin(angles) * com[1]
+    gy = np.sin(angles) * com[0] + np.cos(angles) * com[1]
+    # turning about c = o + R(θ)·com moves the origin by (I − R(turn))·R(θ)·com
+    dx = gx - (np.cos(turn) * gx - np.sin(turn) * gy)
+    dy = gy - (np.sin(turn) * gx + np.cos(turn) * gy)
+    ot = wrap_angle(theta - belief.centre[2]) / spacing[2] + half[2] + np.zeros(shape[2])
+    out = kernels.shift_splat(belief.probs, 1.0, dx / spacing[0], dy / spacing[1], ot, belief.periodic_theta,
+                              0.0, np.zeros(belief.cells))
+    return out.reshape(shape)
+
+
 def transition_mass(belief: BeliefGrid, contacts_pos: np.ndarray, contacts_nrm: np.ndarray,
-                    com, params: TransitionParams, stages: np.ndarray | None = None) -> np.ndarray:
+                    com, params: TransitionParams, stages: np.ndarray | None = None,
+                    ran_at: float | None = None) -> np.ndarray:
     """The transition step before renormalisation: Σ_w P(w'|w)·b(w) on the same grid.
 
     Each cell keeps p_s of its mass where it is ("stays", blurred by σ_s) and sends the rest
@@ -195,13 +234,26 @@ def transition_mass(belief: BeliefGrid, contacts_pos: np.ndarray, contacts_nrm: 
     'spread': p_s = 1 − p_b and σ grows with the belief's mean expected bump (the bump of a
     cell differs from the mean only through its lever arm); model 'shrink':
     p_s = (1 − p_b)/(1 + |w_b − w|/STAY_ZONE) per cell. stages: (k,) as :func:`push_forces`.
+    ran_at: the angle θ of the pose the WRT ran at; when the contacts squeeze the object and
+    ``params.align_p`` > 0, that share goes to :func:`aligned_mass` at ran_at + align_theta.
     -> (nx, ny, nθ), summing to 1 minus the mass pushed off the grid. No contacts: b itself.
     """
-    from . import kernels  # numba: imported when first needed
-
     contacts_pos = np.asarray(contacts_pos, float).reshape(-1, 3)
     if contacts_pos.shape[0] == 0:
         return belief.probs.copy()
+    bumped = _bump_mass(belief, contacts_pos, contacts_nrm, com, params, stages)
+    if params.align_p <= 0 or ran_at is None or not squeezed(contacts_nrm, stages):
+        return bumped
+    aligned = aligned_mass(belief, ran_at + params.align_theta, com)
+    out = blur(aligned, belief.spacing, params.sigma_stay, params, belief.periodic_theta)
+    return params.align_p * out + (1.0 - params.align_p) * bumped
+
+
+def _bump_mass(belief: BeliefGrid, contacts_pos: np.ndarray, contacts_nrm: np.ndarray, com,
+               params: TransitionParams, stages: np.ndarray | None) -> np.ndarray:
+    """The bump model's part of :func:`transition_mass` (contacts_pos (k ≥ 1, 3))."""
+    from . import kernels  # numba: imported when first needed
+
     F, tau0 = push_forces(contacts_pos, contacts_nrm, stages, params)
     x, y, th = belief.axes()
     stays, moved = np.zeros(belief.cells), np.zeros(belief.cells)
@@ -219,15 +271,16 @@ def transition_mass(belief: BeliefGrid, contacts_pos: np.ndarray, contacts_nrm: 
 
 
 def transition(belief: BeliefGrid, contacts_pos: np.ndarray, contacts_nrm: np.ndarray,
-               com, params: TransitionParams, stages: np.ndarray | None = None) -> BeliefGrid:
+               com, params: TransitionParams, stages: np.ndarray | None = None,
+               ran_at: float | None = None) -> BeliefGrid:
     """The belief after the contacts of a WRT may have moved the object (§3.8.5), renormalised.
 
     contacts_pos, contacts_nrm: (k, 3) world; com: (3,) object frame; stages: (k,) as
-    :func:`push_forces`. k = 0 is the identity.
+    :func:`push_forces`; ran_at as :func:`transition_mass`. k = 0 is the identity.
     """
     if np.asarray(contacts_pos).size == 0:
         return belief
-    return belief.with_probs(transition_mass(belief, contacts_pos, contacts_nrm, com, params, stages))
+    return belief.with_probs(transition_mass(belief, contacts_pos, contacts_nrm, com, params, stages, ran_at))
 
 
 def reorient_failure(belief: BeliefGrid, params: TransitionParams) -> float:

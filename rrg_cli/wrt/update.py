@@ -33,7 +33,7 @@ class UpdateResult:
 
 def update(belief: BeliefGrid, loglik: np.ndarray | Callable[[np.ndarray], np.ndarray] | None,
            contacts_pos: np.ndarray, contacts_nrm: np.ndarray, com, params: TransitionParams,
-           stages: np.ndarray | None = None) -> UpdateResult:
+           stages: np.ndarray | None = None, ran_at: float | None = None) -> UpdateResult:
     """Transition, then multiply by exp(loglik − max), renormalise.
 
     belief: prior; loglik: (nx, ny, nθ) log P(o|w') on the belief's grid (−inf allowed), or a
@@ -41,9 +41,10 @@ def update(belief: BeliefGrid, loglik: np.ndarray | Callable[[np.ndarray], np.nd
     can spend its effort where the prior has mass), or None for no observation;
     contacts_pos, contacts_nrm: (k, 3) world contacts that may have moved the object (k = 0:
     it did not move); com: (3,) object frame; stages: (k,) the sub-action of each push (0 the
-    arm, 1 + i finger i; see :func:`rrg_cli.wrt.transition.push_forces`).
+    arm, 1 + i finger i; see :func:`rrg_cli.wrt.transition.push_forces`); ran_at: the angle of
+    the pose the WRT ran at (a squeeze may align the object with it, :func:`transition_mass`).
     """
-    mass = transition_mass(belief, contacts_pos, contacts_nrm, com, params, stages)
+    mass = transition_mass(belief, contacts_pos, contacts_nrm, com, params, stages, ran_at)
     kept = float(mass.sum())
     prior = belief.with_probs(mass)  # raises EmptyBeliefError if nothing stayed on the grid
     lost = min(max(1.0 - kept, 0.0), 1.0)

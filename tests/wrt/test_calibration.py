@@ -14,7 +14,8 @@ from rrg_cli.core import pose
 from rrg_cli.core.object_config import GoalConfig
 from rrg_cli.core.pose import RAD_PER_METRE
 from rrg_cli.core.object_config import load_object
-from rrg_cli.wrt.calibration import GoalSample, Move, fit_goal_scale, fit_transition, goal_poses, mean_loglik
+from rrg_cli.wrt.calibration import GoalSample, Move, fit_alignment, fit_goal_scale, fit_transition, goal_poses, \
+    mean_loglik
 from rrg_cli.wrt.transition import bump_poses
 
 from transition_params import COM, PARAMS
@@ -125,3 +126,21 @@ def test_the_calibration_key_does_not_depend_on_where_the_project_lies(small_box
     original = robot_config.load_robot
     monkeypatch.setattr(calibrate, "load_robot", lambda path=None: original(moved))
     assert calibrate.calibration_inputs(cfg, "pybullet") == here
+
+
+def test_alignment_is_measured_where_squeezes_turned_the_object_into_line():
+    rng = np.random.default_rng(5)
+    before = rng.uniform(-0.3, 0.3, 60)
+    turned = rng.random(60) < 0.7  # 70 % of the squeezes leave it at 0.01 rad to the hand
+    after = np.where(turned, 0.01 + rng.normal(0, 0.004, 60), before)
+    samples = [GoalSample(np.array([0.0, 0.0, b]), True, "success", True, True, np.array([0.0, 0.0, a]))
+               for b, a in zip(before, after)]
+    p, theta = fit_alignment(samples)
+    assert theta == pytest.approx(0.01, abs=0.005)
+    started_off = np.abs(before - theta) > 0.02
+    assert p == pytest.approx(np.sum(started_off & turned) / (started_off.sum() + 1), abs=0.05)
+    # squeezes that leave the object where it was, or grasps that never squeezed, show none
+    still = [GoalSample(s.rel, True, "success", True, True, s.rel.copy()) for s in samples]
+    assert fit_alignment(still) == (0.0, 0.0)
+    unsqueezed = [GoalSample(s.rel, True, "success", True, False, s.after) for s in samples]
+    assert fit_alignment(unsqueezed) == (0.0, 0.0)

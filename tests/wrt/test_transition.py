@@ -7,12 +7,14 @@ from rrg_cli.core.object_config import GridSpec
 from rrg_cli.core.pose import wrap_angle
 from rrg_cli.wrt.belief import BeliefGrid
 from rrg_cli.wrt.transition import (
+    aligned_mass,
     bump_poses,
     push_forces,
     reorient,
     reorient_failure,
     spread_sigmas,
     squeeze_weights,
+    squeezed,
     transition,
     transition_mass,
 )
@@ -279,3 +281,47 @@ def test_a_held_object_turns_about_the_hand_not_about_itself():
     # a failed turn leaves the mass where it was
     fail = PARAMS.model_copy(update={"reorient_fail_base": 1.0})
     assert np.all(np.abs(reorient(b, 0.4, fail, COM, about=[0.0, 0.0]).mean() - b.mean()) <= [1e-3, 1e-3, 1e-2])
+
+
+def _squeeze():
+    # F1 and F2 on the -x face, F3 on the +x face, as in the balanced squeeze above
+    pos = np.array([[-0.03, 0.025, 0.05], [-0.03, -0.025, 0.05], [0.03, 0.0, 0.05]])
+    nrm = np.array([[-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    return pos, nrm, np.array([1, 2, 3])
+
+
+def test_a_squeeze_is_fingers_on_opposite_sides():
+    pos, nrm, stages = _squeeze()
+    assert squeezed(nrm, stages)
+    assert not squeezed(nrm[:2], stages[:2])  # two fingers pressing one way: a shove
+    assert not squeezed(nrm, np.zeros(3, int))  # the arm's contacts
+    assert not squeezed(nrm, None)
+
+
+def test_an_aligning_squeeze_sends_its_share_to_the_angle_the_wrt_ran_at():
+    off = COM.copy()
+    off[:2] = [0.01, 0.0]  # off the origin: turning about it moves the origin too
+    b = BeliefGrid.gaussian([0.0, 0.0, 0.1], [0.004, 0.004, 0.15], GRID)
+    pos, nrm, stages = _squeeze()
+    aligning = PARAMS.model_copy(update={"align_p": 0.6, "align_theta": 0.04})
+    bumped = transition_mass(b, pos, nrm, off, PARAMS, stages, ran_at=-0.2)
+    m = transition_mass(b, pos, nrm, off, aligning, stages, ran_at=-0.2)
+    # conserved but for what leaves the grid
+    assert m.sum() == pytest.approx(0.6 * aligned_mass(b, -0.16, off).sum() + 0.4 * bumped.sum(), abs=2e-3)
+    theta = b.axes()[2]
+    mean = lambda mass: float(mass.sum(axis=(0, 1)) @ theta / mass.sum())  # noqa: E731
+    # the angle's mean is the mixture's: 0.6 of the mass at ran_at + align_theta (-0.16)
+    assert mean(m) == pytest.approx(0.6 * -0.16 + 0.4 * mean(bumped), abs=0.01)
+    assert abs(mean(bumped) - 0.1) < 0.05  # the bump model leaves it near where it was
+    # without a squeeze, without the angle or with align_p 0 it is the bump model
+    np.testing.assert_allclose(transition_mass(b, pos[:2], nrm[:2], off, aligning, stages[:2], ran_at=-0.2),
+                               transition_mass(b, pos[:2], nrm[:2], off, PARAMS, stages[:2]))
+    np.testing.assert_allclose(transition_mass(b, pos, nrm, off, aligning, stages), bumped)
+    # turning about the centre of mass: each slice's centre of mass stays where it was
+    a = aligned_mass(b, 0.3, off)
+    assert a.sum() == pytest.approx(1.0, abs=1e-6) and a.sum(axis=(0, 1))[int(np.argmin(np.abs(theta - 0.3)))] > 0.99
+    poses = b.poses().reshape(-1, 3)
+    c = poses[:, :2] + np.stack([np.cos(poses[:, 2]) * off[0] - np.sin(poses[:, 2]) * off[1],
+                                 np.sin(poses[:, 2]) * off[0] + np.cos(poses[:, 2]) * off[1]], -1)
+    after = b.poses()[..., :2].reshape(-1, 2) + np.array([np.cos(0.3) * off[0], np.sin(0.3) * off[0]])
+    np.testing.assert_allclose(a.reshape(-1) @ after, b.probs.reshape(-1) @ c, atol=2e-4)
