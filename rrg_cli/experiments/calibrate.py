@@ -16,6 +16,7 @@ from ..backends import make_backend, world_fingerprint
 from ..core.errors import ConfigError
 from ..core.object_config import ObjectConfig
 from ..core.planner_config import PlannerConfig, TransitionParams, load_planner
+from ..core.pose import wrap_angle
 from ..core.robot_config import load_robot
 from ..wrt.calibration import GoalSample, calibrate, fit_reliability, scaled_goal
 from ..wrt.goal_reliability import GoalReliability
@@ -158,7 +159,7 @@ def held_centre(samples: list[GoalSample]) -> np.ndarray | None:
     held = np.array([s.rel for s in samples if s.world], float).reshape(-1, 3)
     if len(held) < RECENTRE_MIN_SUCCESSES:
         return None
-    held[:, 2] = (held[:, 2] + np.pi) % (2 * np.pi) - np.pi
+    held[:, 2] = wrap_angle(held[:, 2])
     return np.median(held, axis=0)
 
 
