@@ -68,18 +68,11 @@ wrts:
     spread: 0.0
     close: true
     open_angle: -0.3
-  # Top-down pinch of the +x rim (yaw -π/2: F3 inside, F1/F2 outside): x, and y from the rim's
-  # curvature; the grasp from above that also serves to rotate the pitcher (info3_reorient).
-  - name: info3
-    kind: info
-    waypoints:
-      - {xyz: [0.063, 0, 0.48], rpy: [3.1416, 0.0, -1.5708]}
-      - {xyz: [0.063, 0, 0.4], rpy: [3.1416, 0.0, -1.5708]}
-      - {xyz: [0.063, 0, 0.342], rpy: [3.1416, 0.0, -1.5708]}
-    spread: 0.0
-    close: true
-    open_angle: -0.3
-  # info3's grasp, then lift and turn the pitcher by +0.5 rad about +z (§3.10.3).
+  # No pure information version of the top-down rim pinch below (the thesis's infograsp 3 has
+  # both): as an info grasp its readings led RRG-Info's estimate of the jug away from where it
+  # stood at low uncertainty (8 of 20 grasped with it, 15 without; PyBullet, world 6).
+  # Top-down pinch of the +x rim (yaw -π/2: F3 inside, F1/F2 outside), then lift and turn the
+  # pitcher by +0.5 rad about +z (§3.10.3).
   - name: info3_reorient
     kind: reorient
     rotation: 0.5

@@ -174,6 +174,10 @@ def test_goal_region_is_fig_4_5(name, hand):
             assert sensor_ids(hand, [s]), s  # a sensor, or a group of pads
 
 
+# grasps kept only as reorientations: the Brita's rim pinch misled its estimate as an info grasp
+REORIENT_ONLY = {("brita", "info3_reorient")}
+
+
 @pytest.mark.parametrize("name", OBJECTS)
 def test_wrt_set(name):
     cfg, _ = obj(name)
@@ -181,7 +185,7 @@ def test_wrt_set(name):
     assert kinds.count("goal") >= 1 and kinds.count("info") >= 1
     assert all(len(w.waypoints) >= 3 for w in cfg.wrts)
     for w in cfg.wrts:
-        if w.kind == "reorient":
+        if w.kind == "reorient" and (name, w.name) not in REORIENT_ONLY:
             twin = [v for v in cfg.wrts if v.kind == "info" and v.waypoints == w.waypoints]
             assert twin, f"{name}: reorient WRT {w.name} should repeat an info WRT's grasp"
 
@@ -202,13 +206,15 @@ def test_powerdrill_has_the_five_wrts_of_fig_4_3():
     assert not sweep.close and sweep.open_angle >= 1.0
 
 
-def test_brita_has_six_wrts_and_none_across_its_handle_strut():
+def test_brita_has_five_wrts_none_across_its_handle_strut_and_its_rim_pinch_only_to_turn_it():
     cfg, _ = obj("brita")
     kinds = [w.kind for w in cfg.wrts]
-    assert len(cfg.wrts) == 6
-    assert "info4" not in {w.name for w in cfg.wrts}  # it shoved or tipped the jug (objects/brita)
+    assert len(cfg.wrts) == 5
+    names = {w.name for w in cfg.wrts}
+    assert "info4" not in names  # it shoved or tipped the jug (objects/brita)
+    assert "info3" not in names  # its readings misled the estimate at low uncertainty (objects/brita)
     assert kinds.count("goal") == 1 and kinds.count("reorient") == 1 and kinds.count("sweep") == 1
-    assert {"info1", "info2", "info3", "info3_reorient"} <= {w.name for w in cfg.wrts}
+    assert {"info1", "info2", "info3_reorient"} <= names
 
 
 # --- the WRTs on the geometry -------------------------------------------------------------------
