@@ -15,7 +15,7 @@ SCHEMA_VERSIONS = {
     "finite": 5,  # 2: HSVI trials sample observations (seeded), corner sweeps time-shared; 3: tree sweeps; 4: in a second thread; 5: records whether HSVI stopped on time
     "policy": 1,
     "collision": 1,
-    "calibration": 3,  # 2: a transition fitted per WRT beside the pooled one; 3: a third of the goal map about the estimate
+    "calibration": 4,  # 2: a transition fitted per WRT beside the pooled one; 3: a third of the goal map about the estimate; 4: the goal map's squeezes and poses after closing
     "trial": 3,  # an experiment's trial record (rrg_cli.experiments.results); 2: transition_source, steps' risk and resolution; 3: a goal grasp judged on the pose it met (steps' p_grasp)
 }
 
