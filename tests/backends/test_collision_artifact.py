@@ -59,3 +59,27 @@ def test_the_ring_s_hulls_keep_its_hole_open():
         points, _ = trimesh.sample.sample_surface(trimesh.convex.convex_hull(v), 500, seed=0)
         outside = -trimesh.proximity.signed_distance(mesh, points)
         assert outside.max() < 0.0025
+
+
+def test_a_decomposition_stands_on_one_foot():
+    """Pieces side by side on the table become one slab in their lowest 2 mm (one contact
+    manifold instead of one per piece), with the same support polygon; above it the pieces
+    are as they were; a single piece is left alone (collision.footed)."""
+    import numpy as np
+    import trimesh
+
+    from rrg_cli.backends.pybullet.collision import FOOT, footed
+
+    band = FOOT["band"]
+    left = trimesh.creation.box([0.02, 0.04, 0.05]).vertices + [-0.02, 0.0, 0.025]
+    right = trimesh.creation.box([0.02, 0.04, 0.03]).vertices + [0.02, 0.0, 0.015]
+    top = trimesh.creation.box([0.06, 0.04, 0.01]).vertices + [0.0, 0.0, 0.06]
+    out = footed([left, right, top])
+    foot = trimesh.convex.convex_hull(out[0])
+    assert np.allclose(foot.bounds, [[-0.03, -0.02, 0.0], [0.03, 0.02, band]])  # spans both feet
+    assert len(out) == 4
+    for v, h in zip(out[1:3], (0.05, 0.03)):
+        assert v[:, 2].min() == pytest.approx(band) and v[:, 2].max() == pytest.approx(h)
+    assert out[3] is top
+    single = [left]
+    assert footed(single) is single

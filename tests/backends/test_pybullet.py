@@ -81,6 +81,36 @@ def test_the_arm_comes_to_rest_within_a_millimetre_of_its_first_sensed_contact()
     assert np.linalg.norm(rest[:3, 3] - obs.stop_pose[:3, 3]) < 1e-3
 
 
+def test_a_guarded_move_strides_only_where_it_cannot_touch(monkeypatch):
+    """Farther than FAST_CLEARANCE from the object a guarded move strides at ARM_SPEED; over
+    its last centimetres before the contact the palm moves at GUARDED_SPEED, as the impact
+    needs (control.Controller.guarded)."""
+    from rrg_cli.backends.pybullet import control
+
+    moves = []
+    plain = control.Controller.guarded
+
+    def recorded(self, path):
+        out = plain(self, path)
+        moves.append(out[1])
+        return out
+
+    monkeypatch.setattr(control.Controller, "guarded", recorded)
+    cfg = block_config()
+    with world(cfg, hand=quiet_hand()) as b:
+        b.reset(E0)
+        obs = b.execute(cfg.wrt("poke"), E0)
+        palm = b.robot.palm_pose(np.asarray(moves[0]))[:, :3, 3]
+    assert not obs.reached_end and [c.sensor for c in obs.contacts] == ["f3_tip"]
+    per_step = np.linalg.norm(np.diff(palm, axis=0), axis=1)
+    slow = control.GUARDED_SPEED * control.DT
+    assert per_step.max() > 3 * slow  # it strode where the block was far
+    travelled = np.cumsum(per_step[::-1])  # from the contact backwards
+    near = per_step[::-1][travelled < control.FAST_CLEARANCE - 0.004]
+    assert len(near) > 10 and near.max() < 1.5 * slow
+    assert len(per_step) < 0.8 * np.linalg.norm(palm[-1] - palm[0]) / slow
+
+
 def test_a_shoved_tall_object_is_knocked_over():
     cfg = tower_config()
     with world(cfg) as b:

@@ -206,6 +206,50 @@ def precompute_collision(cfg: ObjectConfig) -> CollisionRecord:
     return _collision(load_object_mesh(cfg), mesh_digest(cfg), cfg.name)[1]
 
 
+# Convex pieces standing on the table side by side each bring their own contact manifold: the
+# giant teacup's foot, cut into some 23 pieces, rested on 91 contact points, and a step took
+# 0.65 ms against 0.24 ms once it had settled on fewer. So the lowest FOOT["band"] of a
+# decomposition is one piece, the convex hull of every piece's points there (a ring foot or a
+# row of feet becomes one slab: the same support polygon), and the pieces above start at its
+# top. Chosen: 2 mm, beyond which Bullet makes no contact points (1.5 mm measured, sensing.py).
+FOOT = {"band": 0.002}
+
+
+def footed(hulls: list[np.ndarray], band: float = FOOT["band"]) -> list[np.ndarray]:
+    """Pieces (list of (k, 3) vertices, object frame, z up) whose parts within ``band`` of the
+    lowest point are replaced by one slab, the convex hull of those parts. A single piece, or
+    a bottom too small for a slab (fewer than 3 points there, or no area), is left as it is.
+    -> list of (k, 3) vertices."""
+    if len(hulls) < 2:
+        return hulls
+    z0 = min(float(v[:, 2].min()) for v in hulls)
+    top = z0 + band
+    base, above = [], []
+    for v in hulls:
+        if v[:, 2].min() >= top:
+            above.append(v)
+            continue
+        hull = trimesh.convex.convex_hull(v)
+        low = trimesh.intersections.slice_mesh_plane(hull, [0, 0, -1], [0, 0, top], cap=True)
+        if low is not None and len(low.vertices):
+            base.append(np.asarray(low.vertices, float))
+        if v[:, 2].max() > top + 1e-6:
+            high = trimesh.intersections.slice_mesh_plane(hull, [0, 0, 1], [0, 0, top], cap=True)
+            if high is not None and len(high.vertices) >= 4 and high.extents.min() > 1e-6:
+                above.append(np.asarray(high.convex_hull.vertices, float))
+    pts = np.concatenate(base)
+    pts[:, 2] = np.clip(pts[:, 2], z0, top)
+    slab = np.concatenate([pts, pts + [0.0, 0.0, band]])
+    slab[:, 2] = np.clip(slab[:, 2], z0, top)
+    try:
+        foot = trimesh.convex.convex_hull(slab)
+    except Exception:  # qhull: the bottom is a point or a line, no slab to stand on
+        return hulls
+    if foot.volume <= 0 or np.ptp(pts[:, :2], axis=0).min() < 1e-4:
+        return hulls
+    return [np.asarray(foot.vertices, float)] + above
+
+
 def hulls_obj(hulls: list[np.ndarray], path: Path) -> None:
     """Write hulls as one OBJ with an ``o`` per hull: pybullet makes a compound of convex hulls."""
     lines, base = [], 1

@@ -36,6 +36,13 @@ GUARDED_SPEED = 0.05  # m/s of the palm on guarded moves, where it may strike th
 #                       stopped: at 0.24 m/s the box (μ 0.25 on the table) slid 5–11 mm on
 #                       every sweep, unsensed, and RRG-Info at low uncertainty fell to 0/20; at
 #                       0.05 m/s the slide is ≤ 0.5 mm (≤ 0.2 mm travel per step). Chosen
+FAST_CLEARANCE = 0.015  # m: a guarded move farther than this from the object strides at
+#                         ARM_SPEED: no contact can happen there, so the speed changes nothing
+#                         the object does (59 % of a giant-teacup trial's steps were guarded
+#                         moves). Chosen: measured, the palm is down to GUARDED_SPEED ≤ 4 mm
+#                         after the stride ends (tests/backends/test_pybullet.py)
+FAST_LOOKAHEAD = 0.15  # m: how far the nearest-distance query looks. Chosen
+SLOW_RECHECK = 25  # guarded steps (5 mm) near the object between two distance queries. Chosen
 ROTATION_REACH = 0.15  # m: a palm turn of 1 rad counts as 15 cm of travel, so the fingertips
 #                        (12.8 cm from the palm) also move ≤ 1 mm per step. Chosen
 TRANSFER_SPEED = 1.2  # rad/s of the fastest joint on moves between WRTs. Chosen: below the
@@ -236,17 +243,40 @@ class Controller:
         w = self.world
         visited = [w.arm_q()]
         fingers = {l for ls in w.finger_links for l in ls} | {w.palm_link}
-        for q in dense_targets(self.robot, path, cartesian=True, speed=GUARDED_SPEED):
-            self.hold_arm(q)
+        targets = dense_targets(self.robot, path, cartesian=True, speed=GUARDED_SPEED)
+        stride = max(1, int(ARM_SPEED / GUARDED_SPEED))
+        i, fast, slow = 0, 0, 0
+        while i < len(targets):
+            self.hold_arm(targets[i])
             w.step()
             visited.append(w.arm_q())
             touches = self.sensing.touches(fingers)
             if any(t.sensor >= 0 for t in touches):
                 self.hold_arm(w.arm_q())
                 return True, visited, [t for t in touches if t.sensor >= 0]
+            if i == len(targets) - 1:
+                break
+            if fast <= 0 and slow <= 0:
+                fast = self._fast_steps()
+                slow = 0 if fast else SLOW_RECHECK
+            if fast > 0:
+                fast -= 1
+                i = min(i + stride, len(targets) - 1)
+            else:
+                slow -= 1
+                i += 1
         self.settle_arm(path[-1])
         visited.append(w.arm_q())
         return False, visited, []
+
+    def _fast_steps(self) -> int:
+        """Steps the hand may take at ARM_SPEED before it can come within FAST_CLEARANCE of
+        the object: the robot's nearest distance to it, less the margin, over twice a step's
+        palm travel (the links away from the palm may move faster). -> 0 when near."""
+        w = self.world
+        near = w.sim.getClosestPoints(bodyA=w.body, bodyB=w.obj, distance=FAST_LOOKAHEAD)
+        d = min((p[8] for p in near), default=FAST_LOOKAHEAD)
+        return max(0, int((d - FAST_CLEARANCE) / (2 * ARM_SPEED * DT)))
 
     def cartesian_joints(self, poses: np.ndarray) -> np.ndarray | None:
         """Joint path through palm poses (n, 4, 4) from the current arm configuration, each
