@@ -7,6 +7,8 @@ only talks to it through the backend contract; a lab's robot driver is calibrate
 
 from __future__ import annotations
 
+import warnings
+
 from dataclasses import dataclass, field, replace
 from typing import Callable
 
@@ -110,6 +112,21 @@ class TransitionChoice:
         return "scaled" if self.goal_scale != (1.0, 1.0, 1.0) else "tolerance"
 
 
+def _other_calibrations(path) -> list[str]:
+    """Names of the calibration artifacts beside ``path`` made for the same object and
+    backend under other keys (an older world, schema or object file), oldest name first."""
+    stem = path.name.rsplit("-", 1)[0]
+    if not path.parent.is_dir():
+        return []
+    return sorted(p.name for p in path.parent.glob(f"{stem}-*.h5")
+                  if p != path and all(c in "0123456789abcdef" for c in p.stem[len(stem) + 1:]))
+
+
+class StaleCalibrationWarning(UserWarning):
+    """An object has a calibration, but not for this world and object file: 'auto' plans
+    with the default transition model."""
+
+
 def resolve_transition(cfg: ObjectConfig, backend: str, mode: str = "auto",
                        params: PlannerConfig | None = None, world: dict | None = None) -> TransitionChoice:
     """The planner's transition parameters and goal condition for ``cfg`` in ``backend``
@@ -126,6 +143,13 @@ def resolve_transition(cfg: ObjectConfig, backend: str, mode: str = "auto",
         if mode == "calibrated":
             raise ConfigError(f"object '{cfg.name}' has no calibration for the {backend} world (or it is stale); "
                               f"run 'rrg calibrate --object {cfg.name} --backend {backend}' first.")
+        stale = _other_calibrations(path)
+        if stale:
+            warnings.warn(StaleCalibrationWarning(
+                f"object '{cfg.name}': the calibration {stale[-1]} was made for an older world or object file, "
+                f"so the planner uses the default transition model; run 'rrg calibrate --object {cfg.name} "
+                f"--backend {backend}' to fit it again."), stacklevel=2)
+            return TransitionChoice(params, (1.0, 1.0, 1.0), f"default (calibration {stale[-1]} is stale)")
         return TransitionChoice(params, (1.0, 1.0, 1.0), "default")
     # the world's fit replaces the transition's physics; reorientation keeps its own (§3.10.3)
     keep = {"support": params.transition.support, "reorient_fail_base": params.transition.reorient_fail_base,

@@ -144,3 +144,22 @@ def test_alignment_is_measured_where_squeezes_turned_the_object_into_line():
     assert fit_alignment(still) == (0.0, 0.0)
     unsqueezed = [GoalSample(s.rel, True, "success", True, False, s.after) for s in samples]
     assert fit_alignment(unsqueezed) == (0.0, 0.0)
+
+
+def test_a_calibration_for_another_world_is_named_when_auto_falls_back(small_box):
+    """'auto' plans with the defaults when the object's calibration was made for an older world
+    or object file, and says so (a user who upgraded would otherwise not know)."""
+    from rrg_cli.core.object_config import load_object
+    from rrg_cli.experiments import calibrate
+
+    cfg = load_object(small_box("stalebox"))
+    assert calibrate.resolve_transition(cfg, "geometric", "auto").source == "default"  # none: quiet
+    path, _ = calibrate._location(cfg, "geometric")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    old = path.parent / f"{path.name.rsplit('-', 1)[0]}-0123456789abcdef.h5"
+    old.write_bytes(b"made by an older world")
+    (path.parent / "stalebox2-geometric-0123456789abcdef.h5").write_bytes(b"another object's")
+    with pytest.warns(calibrate.StaleCalibrationWarning, match=old.name):
+        choice = calibrate.resolve_transition(cfg, "geometric", "auto")
+    assert choice.source == f"default (calibration {old.name} is stale)"
+    assert old.read_bytes() == b"made by an older world"  # nothing overwritten
