@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize
+from scipy.special import expit  # the logistic without exp overflow warnings at large margins
 
 from ..core.object_config import GoalConfig
 
@@ -63,7 +64,7 @@ class GoalReliability:
         """rel (m, 3) relative poses e⁻¹·w; contacts (m,) bool (default all met). -> (m,) in (0, 1)."""
         z = _units(rel, self.scale)
         c = np.ones(len(z), bool) if contacts is None else np.asarray(contacts, bool).reshape(-1)
-        return 1.0 / (1.0 + np.exp(-(_features(z, c) @ self.coef)))
+        return expit(_features(z, c) @ self.coef)
 
     def summary(self) -> dict:
         return {"samples": self.samples, "successes": self.successes, "penalty": self.penalty,
@@ -113,7 +114,7 @@ def _fit(X: np.ndarray, y: np.ndarray, penalty: float) -> np.ndarray:
     def loss(b):
         s = X @ b
         nll = np.sum(np.logaddexp(0.0, s) - y * s)  # log(1 + e^s) − y·s, stable for large |s|
-        grad = X.T @ (1.0 / (1.0 + np.exp(-s)) - y)
+        grad = X.T @ (expit(s) - y)
         return nll + 0.5 * np.sum(pen * b * b), grad + pen * b
 
     return minimize(loss, np.zeros(X.shape[1]), jac=True, method="L-BFGS-B").x
