@@ -49,16 +49,10 @@ wrts:
     spread: 0.0
     close: true
     open_angle: -0.1
-  # Top-down into the cup: closing presses the fingers on the inner wall (x and y).
-  - name: info1
-    kind: info
-    waypoints:
-      - {xyz: [0, 0, 0.32], rpy: [3.1416, 0.0, 0.0]}
-      - {xyz: [0, 0, 0.25], rpy: [3.1416, 0.0, 0.0]}
-      - {xyz: [0, 0, 0.17], rpy: [3.1416, 0.0, 0.0]}
-    spread: 0.0
-    close: true
-    open_angle: -0.3
+  # No top-down grasp into the cup (closing the fingers on its inner wall) as an info grasp: in
+  # world 7 its readings moved RRG-Info's estimate a mean 2.7 cm further from the cup at low
+  # uncertainty (9 of 34 uses by more than 1 cm); without it RRG-Info grasped the cup in 8 of 20
+  # at high uncertainty (3 with it) and 11 of 20 at low (6).
   # Side approach to the -x side of the cup, away from the handle: starts above and behind, drops,
   # moves in; fingertips then palm meet the wall (x, and θ only through the handle if a finger
   # catches it).
