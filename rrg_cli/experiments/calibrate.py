@@ -8,7 +8,6 @@ only talks to it through the backend contract; a lab's robot driver is calibrate
 from __future__ import annotations
 
 import warnings
-
 from dataclasses import dataclass, field, replace
 from typing import Callable
 
@@ -114,12 +113,13 @@ class TransitionChoice:
 
 def _other_calibrations(path) -> list[str]:
     """Names of the calibration artifacts beside ``path`` made for the same object and
-    backend under other keys (an older world, schema or object file), oldest name first."""
+    backend under other keys (an older world, schema or object file), the newest last."""
     stem = path.name.rsplit("-", 1)[0]
     if not path.parent.is_dir():
         return []
-    return sorted(p.name for p in path.parent.glob(f"{stem}-*.h5")
-                  if p != path and all(c in "0123456789abcdef" for c in p.stem[len(stem) + 1:]))
+    others = [p for p in path.parent.glob(f"{stem}-*.h5")
+              if p != path and all(c in "0123456789abcdef" for c in p.stem[len(stem) + 1:])]
+    return [p.name for p in sorted(others, key=lambda p: p.stat().st_mtime)]
 
 
 class StaleCalibrationWarning(UserWarning):
