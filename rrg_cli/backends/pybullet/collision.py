@@ -250,6 +250,19 @@ def footed(hulls: list[np.ndarray], band: float = FOOT["band"]) -> list[np.ndarr
     return [np.asarray(foot.vertices, float)] + above
 
 
+# footed() takes up to 0.4 s (the wooden bowl's 62 pieces) and a world is built for every trial:
+# once per mesh and process is enough
+_STANDING: dict[str, list[np.ndarray]] = {}
+
+
+def standing_hulls(mesh: trimesh.Trimesh, digest: str, stem: str = "") -> list[np.ndarray]:
+    """:func:`collision_hulls` on one foot (:func:`footed`), the pieces the world collides,
+    computed once per mesh digest in this process. -> list of (k, 3) vertex arrays (read only)."""
+    if digest not in _STANDING:
+        _STANDING[digest] = footed(collision_hulls(mesh, digest, stem))
+    return _STANDING[digest]
+
+
 def hulls_obj(hulls: list[np.ndarray], path: Path) -> None:
     """Write hulls as one OBJ with an ``o`` per hull: pybullet makes a compound of convex hulls."""
     lines, base = [], 1

@@ -20,7 +20,7 @@ from ...geometry.mesh import load_object_mesh, mesh_digest
 from ...robot.urdf import ARM_JOINTS, PALM_LINK, finger_joint_names, finger_link_names, write_urdf
 from ...robot.wam import Robot
 from .bullet import bullet_client, c_stdout_to_stderr, pb, pose_matrix, quat
-from .collision import collision_hulls, footed, hulls_obj
+from .collision import hulls_obj, standing_hulls
 
 # Each constant says where its value comes from: the thesis, a datasheet, a measurement, or
 # "chosen" with the reason. The thesis's own simulation used ODE and states none of these (§4.1.1).
@@ -139,7 +139,7 @@ class World:
     def _build_object(self) -> None:
         s = self.sim
         cfg, mesh = self.cfg, self.mesh
-        hulls = footed(collision_hulls(mesh, mesh_digest(cfg), stem=cfg.name))
+        hulls = standing_hulls(mesh, mesh_digest(cfg), stem=cfg.name)
         tmp = Path(tempfile.mkdtemp(prefix="rrg-obj-"))
         try:
             obj = tmp / "hulls.obj"
