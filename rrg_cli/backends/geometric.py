@@ -66,6 +66,7 @@ class GeometricBackend:
         self.rng = np.random.default_rng(seed)
         self._true = np.asarray(cfg.resting_pose, float)
         self.com = np.asarray(cfg.com if cfg.com is not None else (0.0, 0.0, 0.0), float)
+        self._last: tuple[tuple, SweepResult] | None = None  # execute then lift_and_check: one simulation
 
     # --- protocol ----------------------------------------------------------------------
     def reset(self, true_pose: np.ndarray) -> None:
@@ -78,8 +79,11 @@ class GeometricBackend:
         """The noise-free App. C outcome of τ(e) against the true pose, in the e-frame (one cell)."""
         e = np.asarray(e, float)
         r = pose.rel(e, self._true)
-        return simulate(self.scene, self.hand, waypoint_matrices(wrt.waypoints), wrt.spread, wrt.close,
-                        wrt.open_angle, r[None])
+        key = (wrt.model_dump_json(), e.tobytes(), r.tobytes())
+        if self._last is None or self._last[0] != key:
+            self._last = (key, simulate(self.scene, self.hand, waypoint_matrices(wrt.waypoints), wrt.spread,
+                                        wrt.close, wrt.open_angle, r[None]))
+        return self._last[1]
 
     def execute(self, wrt: WRTConfig, e) -> Observation:
         e = np.asarray(e, float)
