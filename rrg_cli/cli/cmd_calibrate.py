@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import typer
 from rich.table import Table
 
@@ -76,8 +74,8 @@ def calibrate(
         q = v["params"]
         t.add_row(f"  {w}: p_bump, σ_s, σ_b", f"{q['p_bump']:.2f}, {q['sigma_stay'] * 1000:.1f} mm, {q['sigma_bump'] * 1000:.1f} mm")
         if q.get("align_p", 0.0) > 0:
-            t.add_row(f"  {w}: a squeeze lines the object up with the hand (P, at θ, from within)",
-                      f"{q['align_p']:.2f}, {q['align_theta']:+.3f} rad, ±{q.get('align_window', math.pi):.2f} rad")
+            t.add_row(f"  {w}: a squeeze lines the object up with the hand (P, at θ)",
+                      f"{q['align_p']:.2f}, {q['align_theta']:+.3f} rad")
     win = payload["goal_window"]
     if win:
         b = win["best_rel"]

@@ -44,12 +44,9 @@ class TransitionParams(Strict):
     # with the hand. With probability align_p such a squeeze leaves the object at relative angle
     # align_theta to the pose the WRT ran at (turned about its centre of mass); the rest of the
     # time the bump model above holds. 0 (the thesis's model) unless rrg calibrate measures it
-    # in the goal map (wrt/calibration.py::fit_alignment). Only poses within align_window of
-    # that angle are lined up (a squeeze turns a box a few degrees into line, not one standing
-    # across the hand's diagonal); π: every pose.
+    # in the goal map (wrt/calibration.py::fit_alignment).
     align_p: float = Field(0.0, ge=0, le=1)
     align_theta: float = 0.0
-    align_window: float = Field(3.141592653589793, ge=0)  # rad
 
 
 class ClusteringParams(Strict):

@@ -19,7 +19,7 @@ from ..core.object_config import ObjectConfig
 from ..core.planner_config import PlannerConfig, TransitionParams, load_planner
 from ..core.pose import wrap_angle
 from ..core.robot_config import load_robot
-from ..wrt.calibration import FIT_VERSION, GoalSample, calibrate, fit_reliability, scaled_goal
+from ..wrt.calibration import GoalSample, calibrate, fit_reliability, scaled_goal
 from ..wrt.goal_reliability import GoalReliability
 from ..wrt.calibration_artifact import CalibrationRecord, calibration_location, read_calibration, write_calibration
 from ..wrt.precompute import hand_layout, object_model
@@ -39,7 +39,6 @@ def calibration_inputs(cfg: ObjectConfig, backend: str, world: dict | None = Non
         # not where the project lies: a clone elsewhere keeps its calibrations
         "robot": load_robot().model_dump(mode="json", exclude={"path"}),
         "world": world or world_fingerprint(backend),
-        "fit": FIT_VERSION,
     }
 
 

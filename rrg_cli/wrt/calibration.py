@@ -39,9 +39,6 @@ from .goal import contacts_met
 from .goal_reliability import GoalReliability, fit_goal_reliability
 from .transition import STAY_ZONE, observed_pushes, squeezed
 
-# what the fit computes from the samples; raised when it changes, so that an artifact fitted the
-# old way is a cache miss (2: the squeeze's alignment has a window)
-FIT_VERSION = 2
 # a move without any sensed push larger than this (m, normalised) is an unsensed shove: the
 # transition model cannot explain it (it predicts no motion) and it is left out of the fit
 UNSENSED_MOVE = 0.005
@@ -322,32 +319,27 @@ ALIGN_MIN_SQUEEZES = 10  # squeezes that started farther than ALIGN_TOL from it,
 ALIGN_MIN_ALIGNED = 3  # fewer aligned ones are chance
 
 
-def fit_alignment(samples: list[GoalSample]) -> tuple[float, float, float]:
-    """How often a squeeze of the goal grasp turns the object into line with the hand, to which
-    relative angle, and from how far: (align_p, align_theta, align_window) of TransitionParams;
-    (0, 0, 0) when the goal map's squeezes do not show it.
+def fit_alignment(samples: list[GoalSample]) -> tuple[float, float]:
+    """How often a squeeze of the goal grasp turns the object into line with the hand, and to
+    which relative angle: (align_p, align_theta) of TransitionParams; (0, 0) when the goal
+    map's squeezes do not show it.
 
     The angle is the densest ALIGN_TOL-window of the squeezed grasps' angles after closing;
-    the window the farthest from it that a squeeze was seen to line the object up from (beyond
-    it the map shows none, so none is claimed); align_p the share of the squeezes that began
-    outside ALIGN_TOL of the angle but within the window and ended within ALIGN_TOL, counted
+    align_p the share of the squeezes that began outside that window and ended in it, counted
     against one more (the fit claims no more than it saw)."""
     sq = [s for s in samples if s.squeezed and s.after is not None]
     if not sq:
-        return 0.0, 0.0, 0.0
+        return 0.0, 0.0
     after = pose.wrap_angle(np.array([s.after[2] for s in sq], float))
     before = pose.wrap_angle(np.array([s.rel[2] for s in sq], float))
     near = np.abs(pose.wrap_angle(after[:, None] - after[None, :])) <= ALIGN_TOL
     centre = float(np.median(after[near[int(np.argmax(near.sum(axis=1)))]]))
-    start = np.abs(pose.wrap_angle(before - centre))
-    started_off = start > ALIGN_TOL
+    started_off = np.abs(pose.wrap_angle(before - centre)) > ALIGN_TOL
     ended_on = np.abs(pose.wrap_angle(after - centre)) <= ALIGN_TOL
-    aligned = started_off & ended_on
-    if started_off.sum() < ALIGN_MIN_SQUEEZES or aligned.sum() < ALIGN_MIN_ALIGNED:
-        return 0.0, 0.0, 0.0
-    window = float(start[aligned].max())
-    within = started_off & (start <= window)
-    return int(aligned.sum()) / (int(within.sum()) + 1), centre, window
+    aligned = int(np.sum(started_off & ended_on))
+    if started_off.sum() < ALIGN_MIN_SQUEEZES or aligned < ALIGN_MIN_ALIGNED:
+        return 0.0, 0.0
+    return aligned / (int(started_off.sum()) + 1), centre
 
 
 def scaled_goal(goal: GoalConfig, scale) -> GoalConfig:
@@ -418,12 +410,11 @@ def calibrate(cfg: ObjectConfig, backend, scene: ObjectScene, hand: HandModel, s
                                            fitted=PER_WRT)
     goal = collect_goal(cfg, backend, scene, hand, level, goal_trials, seed + 1,
                         None if on_step is None else (lambda i: on_step("goal")))
-    align_p, align_theta, align_window = fit_alignment(goal) if cfg.goal.theta_tol is not None else (0.0, 0.0, 0.0)
+    align_p, align_theta = fit_alignment(goal) if cfg.goal.theta_tol is not None else (0.0, 0.0)
     if align_p > 0:  # θ that matters only: a goal that ignores it cannot be helped by lining it up
         name = cfg.goal_wrt.name
         own, ll = per_wrt.get(name, (params, fitted_ll))
-        per_wrt[name] = (own.model_copy(update={"align_p": align_p, "align_theta": align_theta,
-                                                "align_window": align_window}), ll)
+        per_wrt[name] = (own.model_copy(update={"align_p": align_p, "align_theta": align_theta}), ll)
     world = np.array([s.world for s in goal], bool)
     nominal = float(np.mean(goal_predictions(cfg.goal, goal) == world)) if goal else float("nan")
     scale, agreement = fit_goal_scale(cfg.goal, goal) if goal else ((1.0, 1.0, 1.0), float("nan"))

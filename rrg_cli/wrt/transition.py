@@ -20,9 +20,8 @@ than shoving it, and only what does not oppose (and the couple of offset fingers
 ``squeeze: unit`` counts every finger as one unit push.
 
 A squeeze may also align the object with the hand (``align_p``, measured by ``rrg calibrate``,
-0 in the thesis's model): that share of the poses within ``align_window`` of the relative angle
-``align_theta`` from the pose the WRT ran at is turned about the centre of mass to it, then
-blurred by σ_s.
+0 in the thesis's model): that share of the belief is turned about the centre of mass to the
+relative angle ``align_theta`` from the pose the WRT ran at, then blurred by σ_s.
 
 Both Gaussians are truncated to the support box (default 2 cm, 2 cm, 0.2 rad, widened to 2σ
 when σ grows past half of it) and are separable in x, y, θ, so the "stays" part is three
@@ -236,26 +235,18 @@ def transition_mass(belief: BeliefGrid, contacts_pos: np.ndarray, contacts_nrm: 
     cell differs from the mean only through its lever arm); model 'shrink':
     p_s = (1 − p_b)/(1 + |w_b − w|/STAY_ZONE) per cell. stages: (k,) as :func:`push_forces`.
     ran_at: the angle θ of the pose the WRT ran at; when the contacts squeeze the object and
-    ``params.align_p`` > 0, that share of the poses within ``align_window`` of ran_at +
-    align_theta goes to :func:`aligned_mass` there.
+    ``params.align_p`` > 0, that share goes to :func:`aligned_mass` at ran_at + align_theta.
     -> (nx, ny, nθ), summing to 1 minus the mass pushed off the grid. No contacts: b itself.
     """
     contacts_pos = np.asarray(contacts_pos, float).reshape(-1, 3)
     if contacts_pos.shape[0] == 0:
         return belief.probs.copy()
+    bumped = _bump_mass(belief, contacts_pos, contacts_nrm, com, params, stages)
     if params.align_p <= 0 or ran_at is None or not squeezed(contacts_nrm, stages):
-        return _bump_mass(belief, contacts_pos, contacts_nrm, com, params, stages)
-    target = ran_at + params.align_theta
-    share = params.align_p * (np.abs(wrap_angle(belief.axes()[2] - target)) <= params.align_window)  # (nθ,)
-    lined_up = belief.probs * share
-    rest = belief.probs - lined_up
-    out = np.zeros(belief.shape)
-    if rest.sum() > 0:  # the bump model on the mass the squeeze leaves where it was
-        out += rest.sum() * _bump_mass(belief.with_probs(rest), contacts_pos, contacts_nrm, com, params, stages)
-    if lined_up.sum() > 0:
-        aligned = aligned_mass(belief.with_probs(lined_up), target, com) * lined_up.sum()
-        out += blur(aligned, belief.spacing, params.sigma_stay, params, belief.periodic_theta)
-    return out
+        return bumped
+    aligned = aligned_mass(belief, ran_at + params.align_theta, com)
+    out = blur(aligned, belief.spacing, params.sigma_stay, params, belief.periodic_theta)
+    return params.align_p * out + (1.0 - params.align_p) * bumped
 
 
 def _bump_mass(belief: BeliefGrid, contacts_pos: np.ndarray, contacts_nrm: np.ndarray, com,

@@ -131,24 +131,19 @@ def test_the_calibration_key_does_not_depend_on_where_the_project_lies(small_box
 def test_alignment_is_measured_where_squeezes_turned_the_object_into_line():
     rng = np.random.default_rng(5)
     before = rng.uniform(-0.3, 0.3, 60)
-    # 70 % of the squeezes that start within 0.15 rad leave it at 0.01 rad to the hand; none
-    # that start farther does
-    turned = (rng.random(60) < 0.7) & (np.abs(before - 0.01) <= 0.15)
+    turned = rng.random(60) < 0.7  # 70 % of the squeezes leave it at 0.01 rad to the hand
     after = np.where(turned, 0.01 + rng.normal(0, 0.004, 60), before)
     samples = [GoalSample(np.array([0.0, 0.0, b]), True, "success", True, True, np.array([0.0, 0.0, a]))
                for b, a in zip(before, after)]
-    p, theta, window = fit_alignment(samples)
+    p, theta = fit_alignment(samples)
     assert theta == pytest.approx(0.01, abs=0.005)
-    start = np.abs(before - theta)
-    assert window == pytest.approx(start[turned].max()) and 0.12 < window <= 0.15
-    within = (start > 0.02) & (start <= window)
-    assert p == pytest.approx(np.sum(within & turned) / (within.sum() + 1), abs=0.05)
-    assert p > 0.6  # the squeezes from beyond the window do not dilute it
+    started_off = np.abs(before - theta) > 0.02
+    assert p == pytest.approx(np.sum(started_off & turned) / (started_off.sum() + 1), abs=0.05)
     # squeezes that leave the object where it was, or grasps that never squeezed, show none
     still = [GoalSample(s.rel, True, "success", True, True, s.rel.copy()) for s in samples]
-    assert fit_alignment(still) == (0.0, 0.0, 0.0)
+    assert fit_alignment(still) == (0.0, 0.0)
     unsqueezed = [GoalSample(s.rel, True, "success", True, False, s.after) for s in samples]
-    assert fit_alignment(unsqueezed) == (0.0, 0.0, 0.0)
+    assert fit_alignment(unsqueezed) == (0.0, 0.0)
 
 
 def test_a_calibration_for_another_world_is_named_when_auto_falls_back(small_box):

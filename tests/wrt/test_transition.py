@@ -317,18 +317,6 @@ def test_an_aligning_squeeze_sends_its_share_to_the_angle_the_wrt_ran_at():
     np.testing.assert_allclose(transition_mass(b, pos[:2], nrm[:2], off, aligning, stages[:2], ran_at=-0.2),
                                transition_mass(b, pos[:2], nrm[:2], off, PARAMS, stages[:2]))
     np.testing.assert_allclose(transition_mass(b, pos, nrm, off, aligning, stages), bumped)
-    # a window: only the poses within it of the angle are lined up, the rest is the bump model's
-    windowed = aligning.model_copy(update={"align_window": 0.2})
-    w = transition_mass(b, pos, nrm, off, windowed, stages, ran_at=-0.2)
-    inside = np.abs(theta - -0.16) <= 0.2
-    lined = b.probs * (0.6 * inside)
-    expect = (b.probs - lined).sum() * transition_mass(b.with_probs(b.probs - lined), pos, nrm, off, PARAMS, stages,
-                                                       ran_at=-0.2)
-    assert w.sum() == pytest.approx(expect.sum() + aligned_mass(b.with_probs(lined), -0.16, off).sum() * lined.sum(),
-                                    abs=2e-3)
-    assert mean(m) < mean(w) < mean(bumped)  # less is lined up than with no window
-    np.testing.assert_allclose(transition_mass(b, pos, nrm, off, aligning.model_copy(update={"align_window": 0.0}),
-                                               stages, ran_at=1.0), bumped, atol=1e-12)  # nothing within it
     # turning about the centre of mass: each slice's centre of mass stays where it was
     a = aligned_mass(b, 0.3, off)
     assert a.sum() == pytest.approx(1.0, abs=1e-6) and a.sum(axis=(0, 1))[int(np.argmin(np.abs(theta - 0.3)))] > 0.99
