@@ -28,8 +28,9 @@ wrts:
     spread: 0.0
     close: true
     open_angle: -0.3
-  # Top-down across the -x edge (yaw π/2: F3 over the top, F1/F2 outside the -x face):
-  # F3 lands on the top, then F1/F2 close onto the -x face: localises x and θ.
+  # Top-down across the -x edge (yaw π/2: F3 over the top, F1/F2 outside the -x face). In
+  # PyBullet F3's tip lands on the top and F1/F2, level with it, close above the box: only that
+  # one contact (rrg check: it pins no dimension alone).
   - name: info1
     kind: info
     waypoints:
@@ -38,8 +39,8 @@ wrts:
       - {xyz: [-0.0475, 0, 0.155], rpy: [3.1416, 0.0, 1.5708]}
     spread: 0.0
     close: true
-  # Top-down across the +y edge (yaw 0: F3 over the top, F1/F2 outside the +y face):
-  # localises y and θ.
+  # Top-down across the +y edge (yaw 0: F3 over the top, F1/F2 outside the +y face): as info1,
+  # F3's tip on the top.
   - name: info2
     kind: info
     waypoints:
@@ -48,6 +49,22 @@ wrts:
       - {xyz: [0, 0.055, 0.155], rpy: [3.1416, 0.0, 0.0]}
     spread: 0.0
     close: true
+  # Top-down across the 5.5 cm thickness (yaw π/2: F3 outside the +x face, F1/F2 outside the -x
+  # face, tips ±5 cm from the palm centre at open_angle -0.3) down to the fingertips 3 cm above
+  # the table, then close: the three tips on the x faces (x, y from which fingers find a face,
+  # θ from F1 against F2), or one landing on the top when x is 2 cm off. The one WRT here that
+  # pins x, y and θ alone (rrg check; rrg wrts suggest ranks the like 'info_s2' second). The
+  # squeeze turns the box towards the hand (0.1 rad: fully; 0.2–0.4: by half). Measured in
+  # PyBullet, RRG-Info, seeds 0–59, successes · declared · held: high 37 · 14 · 12 → 44 · 27 · 25,
+  # low 52 · 54 · 50 → 53 · 51 · 50.
+  - name: info3
+    kind: info
+    waypoints:
+      - {xyz: [0, 0, 0.33], rpy: [3.1416, 0.0, 1.5708]}
+      - {xyz: [0, 0, 0.16], rpy: [3.1416, 0.0, 1.5708]}
+    spread: 0.0
+    close: true
+    open_angle: -0.3
   # Sweep along -y across the ±12 cm region at low height (§3.10.4): palm leading, pitched 45°
   # down (rpy 3π/4, 0, 0) so the wrist rides above and behind the palm and both ends stay in
   # reach; fingers held closed. Starts high above the +y end, clear of the 95 % region.
