@@ -34,6 +34,21 @@ wrts:
       - {xyz: [0, 0, 0.15], rpy: [3.1416, 0.0, 0.0]}
     spread: 0.0
     close: true
+  # Squeeze across the body from above-behind at 45° (found by 'rrg wrts suggest --object cup':
+  # faces 6.7 cm apart, F3 on the +y side): the three tips close on the outside wall, or one
+  # lands on the rim when the cup is 2 cm off; the rim pinch above sees x and y where info1's
+  # tips inside the cup mostly do not (rrg check: info1 alone pins nothing). RRG-Info in
+  # PyBullet, seeds 0–39, successes · declared · held: high 29 · 22 · 20 → 33 · 32 · 30, low
+  # 39 · 40 · 39 → 38 · 40 · 38.
+  - name: info2
+    kind: info
+    waypoints:
+      - {xyz: [-0.1136, -0.0655, 0.2759], rpy: [-3.0232, -0.7819, 0.3582]}
+      - {xyz: [-0.1136, -0.0655, 0.1959], rpy: [-3.0232, -0.7819, 0.3582]}
+      - {xyz: [-0.0327, -0.0186, 0.1031], rpy: [-3.0232, -0.7819, 0.3582]}
+    spread: 0.0
+    close: true
+    open_angle: -0.3
   # Sweep along -y across the ±12 cm region at low height (§3.10.4): palm leading, pitched 45°
   # down (rpy 3π/4, 0, 0) so the wrist rides above and behind the palm and both ends stay in
   # reach; fingers held closed. Starts high above the +y end, clear of the 95 % region.
