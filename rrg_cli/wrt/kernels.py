@@ -14,6 +14,9 @@ import numba
 import numpy as np
 
 _LOG_SQRT_2PI = 0.5 * np.log(2.0 * np.pi)
+# how far past a face's end a contact sliding back onto the face is looked at (m): beyond the
+# edge's blend in the field (its normals mix the two faces within a voxel of an edge)
+_SLIDE_PAST = 0.003
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -82,6 +85,10 @@ def contact_loglik(cells, pos, unit, has_n, pos_sigma, nrm_sigma, prop_sigma, va
             qx, qy, qz = c * dx + s * dy, -s * dx + c * dy, pz
             lnx, lny, lnz = c * ux + s * uy, -s * ux + c * uy, uz
             d, n0, n1, n2 = _sdf_at(values, normals, origin, upper, spacing, qx, qy, qz)
+            d0, m0, m1, m2 = d, n0, n1, n2
+            nm = np.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
+            if nm > 1e-12:
+                m0, m1, m2 = m0 / nm, m1 / nm, m2 / nm
             score = -half_pos * d * d
             if has_n[i]:
                 score -= half_nrm * _angle(lnx, lny, lnz, n0, n1, n2) ** 2
@@ -100,13 +107,28 @@ def contact_loglik(cells, pos, unit, has_n, pos_sigma, nrm_sigma, prop_sigma, va
                     alt = -half_pos * signed * signed - half_nrm * _angle(lnx, lny, lnz, b0, b1, b2) ** 2
                     if alt > score:
                         score, d, n0, n1, n2 = alt, signed, b0, b1, b2
+                # slide across the sensed face: a contact read just past the face's end (its true
+                # point clipped at the edge, the noise beyond it) has the edge as its closest point,
+                # whose normal is not the face's; the face's point beside it is reached by moving
+                # along the face, the move scored as position error
+                vx, vy, vz = d0 * m0, d0 * m1, d0 * m2  # the contact less its closest point
+                along = vx * lnx + vy * lny + vz * lnz
+                wx, wy, wz = vx - along * lnx, vy - along * lny, vz - along * lnz
+                slide = np.sqrt(wx * wx + wy * wy + wz * wz)
+                if 1e-4 < slide <= reach:
+                    past = 1.0 + _SLIDE_PAST / slide
+                    sx, sy, sz = qx - past * wx, qy - past * wy, qz - past * wz
+                    ds, c0, c1, c2 = _sdf_at(values, normals, origin, upper, spacing, sx, sy, sz)
+                    alt = -half_pos * (slide * slide + ds * ds) - half_nrm * _angle(lnx, lny, lnz, c0, c1, c2) ** 2
+                    if alt > score:
+                        score, d, n0, n1, n2 = alt, ds, c0, c1, c2
             if shared:
                 nn = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
                 if nn > 1e-12:
                     n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
                 dist[i, j] = d
                 snrm[i, j, 0], snrm[i, j, 1], snrm[i, j, 2] = n0, n1, n2
-                score += half_pos * d * d  # the distance is scored jointly below
+                score += half_pos * d * d  # the distance is scored jointly below (a slide stays: its own)
             out[j] += score
     if not shared:
         return out

@@ -223,6 +223,31 @@ def test_a_contact_near_an_edge_is_explained_by_the_face_its_normal_names(sdf):
     assert got > nearest + 3.0
 
 
+def test_a_contact_read_past_a_faces_end_is_explained_by_that_face(sdf):
+    """A fingertip flat on the box's −x side with its true point at the side's top edge: noise
+    puts the reading 4 mm above the top, on the side's plane, sensed normal −x. The closest
+    surface point is the edge, whose normal is 45°–90° off; the side beside it, 4 mm down, has
+    the sensed normal. Scored as the side's point (4 mm of position error, no angle), the
+    poses that put the edge at the true contact are not ruled out by the noise (in PyBullet
+    they lost 5–7 nats a reading, and repeated goal grasps drove the box's belief 2 cm off)."""
+    cells = np.zeros((1, 3))
+    top = EXT[2]
+    pos, nrm = np.array([[-EXT[0] / 2, 0.0, top + 0.004]]), np.array([[-1.0, 0.0, 0.0]])
+    sl, sn = 0.005, 0.5236
+    got = contact_loglik(sdf, cells, pos, nrm, np.array([sl]), np.array([sn]))[0]
+
+    def logn(x, s):
+        return -0.5 * (x / s) ** 2 - np.log(s) - 0.5 * np.log(2 * np.pi)
+
+    side = logn(0.004, sl) + logn(0.0, sn)
+    edge = logn(0.004, sl) + logn(np.pi / 4, sn)  # the edge's normal at best halfway round
+    assert side - 0.6 <= got <= side + 1e-9
+    assert got > edge + 0.5
+    # far past the end (beyond the search's reach) it stays ruled out
+    far = contact_loglik(sdf, cells, pos + [0.0, 0.0, 0.04], nrm, np.array([sl]), np.array([sn]))[0]
+    assert far < logn(0.03, sl)
+
+
 def test_shared_offset_loglik_equals_the_joint_gaussian(sdf):
     """One proprioception offset o for all contacts: d = N·o + η, d ~ N(0, D + σ_p² N Nᵀ),
     written out densely with geometry.sdf.query's distances and normals."""
