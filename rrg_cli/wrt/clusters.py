@@ -25,7 +25,7 @@ from .omega import OmegaTable, grid_offsets
 
 
 # bump when the clustering changes what it stores (part of every Ω cache key)
-CLUSTERING_VERSION = 4  # 3: one proprioception offset shared by a reading's contacts; 4: a contact may slide back onto its face
+CLUSTERING_VERSION = 5  # 3: one proprioception offset shared by a reading's contacts; 4: a contact may slide back onto its face; 5: the whole slide scored
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,9 @@ import numba
 import numpy as np
 
 _LOG_SQRT_2PI = 0.5 * np.log(2.0 * np.pi)
-# how far past a face's end a contact sliding back onto the face is looked at (m): beyond the
-# edge's blend in the field (its normals mix the two faces within a voxel of an edge)
-_SLIDE_PAST = 0.003
+# how far past a face's end a contact sliding back onto the face is looked at (m), into the
+# field's blend of the two faces' normals within a voxel of the edge
+_SLIDE_PAST = 0.002
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -116,10 +116,10 @@ def contact_loglik(cells, pos, unit, has_n, pos_sigma, nrm_sigma, prop_sigma, va
                 wx, wy, wz = vx - along * lnx, vy - along * lny, vz - along * lnz
                 slide = np.sqrt(wx * wx + wy * wy + wz * wz)
                 if 1e-4 < slide <= reach:
-                    past = 1.0 + _SLIDE_PAST / slide
-                    sx, sy, sz = qx - past * wx, qy - past * wy, qz - past * wz
+                    moved = slide + _SLIDE_PAST  # all of it position error: no free slide round a curve
+                    sx, sy, sz = qx - moved / slide * wx, qy - moved / slide * wy, qz - moved / slide * wz
                     ds, c0, c1, c2 = _sdf_at(values, normals, origin, upper, spacing, sx, sy, sz)
-                    alt = -half_pos * (slide * slide + ds * ds) - half_nrm * _angle(lnx, lny, lnz, c0, c1, c2) ** 2
+                    alt = -half_pos * (moved * moved + ds * ds) - half_nrm * _angle(lnx, lny, lnz, c0, c1, c2) ** 2
                     if alt > score:
                         score, d, n0, n1, n2 = alt, ds, c0, c1, c2
             if shared:

@@ -241,7 +241,8 @@ def test_a_contact_read_past_a_faces_end_is_explained_by_that_face(sdf):
 
     side = logn(0.004, sl) + logn(0.0, sn)
     edge = logn(0.004, sl) + logn(np.pi / 4, sn)  # the edge's normal at best halfway round
-    assert side - 0.6 <= got <= side + 1e-9
+    # the slide is scored in full, 2 mm past the edge into the field's blend of the normals
+    assert logn(0.006, sl) + logn(0.35, sn) - 1e-9 <= got <= side + 1e-9
     assert got > edge + 0.5
     # far past the end (beyond the search's reach) it stays ruled out
     far = contact_loglik(sdf, cells, pos + [0.0, 0.0, 0.04], nrm, np.array([sl]), np.array([sn]))[0]
