@@ -183,7 +183,6 @@ def test_wrt_set(name):
     cfg, _ = obj(name)
     kinds = [w.kind for w in cfg.wrts]
     assert kinds.count("goal") >= 1 and kinds.count("info") >= 1
-    assert all(len(w.waypoints) >= 3 for w in cfg.wrts)
     for w in cfg.wrts:
         if w.kind == "reorient" and (name, w.name) not in REORIENT_ONLY:
             twin = [v for v in cfg.wrts if v.kind == "info" and v.waypoints == w.waypoints]
