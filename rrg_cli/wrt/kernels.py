@@ -85,13 +85,12 @@ def contact_loglik(cells, pos, unit, has_n, pos_sigma, nrm_sigma, prop_sigma, va
             qx, qy, qz = c * dx + s * dy, -s * dx + c * dy, pz
             lnx, lny, lnz = c * ux + s * uy, -s * ux + c * uy, uz
             d, n0, n1, n2 = _sdf_at(values, normals, origin, upper, spacing, qx, qy, qz)
-            d0, m0, m1, m2 = d, n0, n1, n2
-            nm = np.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
-            if nm > 1e-12:
-                m0, m1, m2 = m0 / nm, m1 / nm, m2 / nm
             score = -half_pos * d * d
             if has_n[i]:
                 score -= half_nrm * _angle(lnx, lny, lnz, n0, n1, n2) ** 2
+                nm = max(np.sqrt(n0 * n0 + n1 * n1 + n2 * n2), 1e-12)
+                # the contact less its closest point (the slide below starts from it)
+                vx, vy, vz = d * n0 / nm, d * n1 / nm, d * n2 / nm
                 # march along the sensed normal to the surface: the face the normal names
                 tx, ty, tz, travel, dd = qx, qy, qz, 0.0, d
                 for _ in range(12):
@@ -111,7 +110,6 @@ def contact_loglik(cells, pos, unit, has_n, pos_sigma, nrm_sigma, prop_sigma, va
                 # point clipped at the edge, the noise beyond it) has the edge as its closest point,
                 # whose normal is not the face's; the face's point beside it is reached by moving
                 # along the face, the move scored as position error
-                vx, vy, vz = d0 * m0, d0 * m1, d0 * m2  # the contact less its closest point
                 along = vx * lnx + vy * lny + vz * lnz
                 wx, wy, wz = vx - along * lnx, vy - along * lny, vz - along * lnz
                 slide = np.sqrt(wx * wx + wy * wy + wz * wz)
