@@ -15,7 +15,7 @@ def calibrate(
     backend: str = typer.Option("pybullet", "--backend", help="The world to fit: pybullet or geometric."),
     uncertainty: str = typer.Option("high", "--uncertainty", help="Preset the object's poses are drawn from."),
     trials: int = typer.Option(20, "--trials", min=1, max=10000, help="Executions per WRT."),
-    goal_trials: int = typer.Option(120, "--goal-trials", min=1, max=10000,
+    goal_trials: int = typer.Option(160, "--goal-trials", min=1, max=10000,
                                     help="Goal grasps mapping the goal region and one cell beyond."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seeds every pose drawn and the world's noise."),
     force: bool = typer.Option(False, "--force", help="Recalibrate even if the artifact is up to date."),

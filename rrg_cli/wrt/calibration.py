@@ -243,31 +243,51 @@ def collect_moves(cfg: ObjectConfig, backend, level: str, trials: int, seed: int
     return moves
 
 
-# the goal map's shares of poses: about the estimate (Gaussian with the narrowest preset's σ,
-# at most half the tolerance: where the belief is when the loop weighs declaring), uniform
+# the goal map's shares of poses: tight about the estimate (a quarter of the narrowest preset's
+# σ: the belief's finest resolution, the fine grid's 0.25 cm), about the estimate (the narrowest
+# σ, at most half the tolerance: where the belief is when the loop weighs declaring), uniform
 # inside the tolerances (where the planner declares), and over them and one grid cell beyond.
 # A grasp that holds only a few millimetres about the estimate (the Brita's and the giant
 # teacup's handle grasps, ±1 cm and ±0.1 rad in PyBullet) met 1 and 0 of 120 poses drawn
-# uniformly inside their ±5 cm, ±0.5 rad tolerances: the fit then said "never" everywhere.
-GOAL_SHARES = (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0)
+# uniformly inside their ±5 cm, ±0.5 rad tolerances: the fit then said "never" everywhere; with
+# the near share only, the teacup's map had 2 of 120 poses within 3 mm (where 17 of 20 held) and
+# its fit said 0.37 at the estimate, so success was never declared however sure the belief.
+GOAL_SHARES = (0.25, 0.25, 0.25, 0.25)
+TIGHT_FRACTION = 0.25  # the tight share's σ, of the near share's
+GOAL_MAP_VERSION = 2  # 2: the tight share (1: near, inside, beyond)
 
 
-def goal_poses(cfg: ObjectConfig, level: str, count: int, seed: int) -> np.ndarray:
-    """Relative poses for the goal map, :data:`GOAL_SHARES` of them about the estimate, inside
-    the tolerances and one ``level`` grid cell beyond (θ over the preset's grid when the goal
-    ignores θ), in a seeded shuffled order. -> (count, 3)."""
-    rng = np.random.default_rng(seed)
+def _goal_reach(cfg: ObjectConfig, level: str) -> tuple[np.ndarray, np.ndarray]:
+    """The goal map's tolerances and their reach one ``level`` grid cell beyond (θ over the
+    preset's grid when the goal ignores θ). -> ((3,), (3,))"""
     g = cfg.goal
     spacing = np.asarray(cfg.preset(level).grid.spacing, float)
     half = (np.asarray(cfg.preset(level).grid.shape) - 1) / 2.0 * spacing
     tol = np.array([g.x_tol, g.y_tol, g.theta_tol if g.theta_tol is not None else half[2]])
-    reach = tol + np.array([spacing[0], spacing[1], spacing[2] if g.theta_tol is not None else 0.0])
-    sigma = np.minimum(np.min([p.sigma for p in cfg.uncertainty.values()], axis=0), tol / 2.0)
-    near, inside = (int(round(f * count)) for f in GOAL_SHARES[:2])
-    inside = min(inside, count - near)
-    poses = np.concatenate([np.clip(rng.normal(0.0, sigma, (near, 3)), -tol, tol),
+    return tol, tol + np.array([spacing[0], spacing[1], spacing[2] if g.theta_tol is not None else 0.0])
+
+
+def near_sigma(cfg: ObjectConfig, level: str) -> np.ndarray:
+    """The spread of the goal map's poses about the estimate: the narrowest preset's σ, at most
+    half the tolerance. -> (3,)"""
+    tol, _ = _goal_reach(cfg, level)
+    return np.minimum(np.min([p.sigma for p in cfg.uncertainty.values()], axis=0), tol / 2.0)
+
+
+def goal_poses(cfg: ObjectConfig, level: str, count: int, seed: int) -> np.ndarray:
+    """Relative poses for the goal map, :data:`GOAL_SHARES` of them tight about the estimate,
+    about it, inside the tolerances and one ``level`` grid cell beyond (θ over the preset's grid
+    when the goal ignores θ), in a seeded shuffled order. -> (count, 3)."""
+    rng = np.random.default_rng(seed)
+    tol, reach = _goal_reach(cfg, level)
+    sigma = near_sigma(cfg, level)
+    sizes = np.floor(np.asarray(GOAL_SHARES) * count).astype(int)
+    sizes[-1] = count - sizes[:-1].sum()
+    tight, near, inside, beyond = sizes
+    poses = np.concatenate([np.clip(rng.normal(0.0, TIGHT_FRACTION * sigma, (tight, 3)), -tol, tol),
+                            np.clip(rng.normal(0.0, sigma, (near, 3)), -tol, tol),
                             rng.uniform(-tol, tol, (inside, 3)),
-                            rng.uniform(-reach, reach, (count - near - inside, 3))])
+                            rng.uniform(-reach, reach, (beyond, 3))])
     return poses[rng.permutation(count)]
 
 
@@ -376,12 +396,17 @@ def fit_goal_scale(goal: GoalConfig, samples: list[GoalSample]) -> tuple[tuple[f
 
 
 def fit_reliability(cfg: ObjectConfig, level: str, samples: list[GoalSample]) -> GoalReliability:
-    """The goal grasp's chance of real success over relative poses, fitted to ``samples``."""
+    """The goal grasp's chance of real success over relative poses, fitted to ``samples`` in
+    units of the tolerances or of the map's spread about the estimate (θ in the tolerances'
+    units when the goal ignores it)."""
     grid = cfg.preset(level).grid
     theta_range = (grid.shape[2] - 1) / 2.0 * grid.spacing[2]
     rel = np.array([s.rel for s in samples], float).reshape(-1, 3)
+    narrow = near_sigma(cfg, level)
+    if cfg.goal.theta_tol is None:
+        narrow[2] = theta_range
     return fit_goal_reliability(cfg.goal, theta_range, rel, np.array([s.contacts_ok for s in samples], bool),
-                                np.array([s.world for s in samples], bool))
+                                np.array([s.world for s in samples], bool), scales=(narrow,))
 
 
 def calibrate(cfg: ObjectConfig, backend, scene: ObjectScene, hand: HandModel, start: TransitionParams,

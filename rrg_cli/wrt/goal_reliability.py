@@ -7,10 +7,16 @@ slip, tip or pinch a handle wrongly, and a planner that counts such poses as cer
 successes that fail. Weighting each relative pose by the measured chance of success makes
 P_b(G) the probability that the grasp succeeds, which is what "declared success" must mean.
 
-The model is a logistic regression on the relative pose in units of the tolerances, with
-linear, square and cross terms (a shifted, tilted ellipsoid of success) and whether the App. C
-simulation there has the required contacts; an L2 penalty, its weight chosen by cross-validation, keeps it smooth
-where the samples are few, and where every sample failed it stays low rather than diverging.
+The model is a logistic regression on the relative pose in units of a scale, with linear,
+square and cross terms (a shifted, tilted ellipsoid of success) and whether the App. C
+simulation there has the required contacts; an L2 penalty keeps it smooth where the samples
+are few, and where every sample failed it stays low rather than diverging. Cross-validation
+chooses the penalty's weight and the scale: the tolerances, or a narrower one offered by the
+caller (the goal map's spread about the estimate) for a grasp that holds only millimetres from
+it, whose peak a quadratic in tolerance units cannot follow (the giant teacup's handle grasp in
+PyBullet: 29 of 30 held within 3 mm; in tolerance units the fit said 0.82 at the estimate and
+peaked at 0.98 0.1 rad away, where few grasps were tried; in units of the map's spread, 0.93
+with its peak 0.03 rad away and a held-out log-loss of 0.15 per grasp against 0.21).
 """
 
 from __future__ import annotations
@@ -55,7 +61,8 @@ class GoalReliability:
     """P(the goal grasp succeeds | relative pose, simulated contacts) (§3.4.2 weighted by the world)."""
 
     coef: np.ndarray  # (11,) logistic coefficients of :func:`_features`
-    scale: np.ndarray  # (3,) the tolerances the poses are divided by (θ: the preset's range when none)
+    scale: np.ndarray  # (3,) what the poses are divided by: the tolerances or a narrower scale
+    box: np.ndarray  # (3,) the tolerances (θ: the preset's range when none)
     samples: int
     successes: int
     penalty: float  # the cross-validated L2 weight
@@ -68,14 +75,14 @@ class GoalReliability:
 
     def summary(self) -> dict:
         return {"samples": self.samples, "successes": self.successes, "penalty": self.penalty,
-                "at_centre": float(self(np.zeros((1, 3)))[0])}
+                "scale": [float(v) for v in self.scale], "at_centre": float(self(np.zeros((1, 3)))[0])}
 
     def peak(self, symmetric: bool = False, steps: int = WINDOW_STEPS) -> tuple[np.ndarray, float]:
         """The most likely success over the tolerance box, on a grid of ``steps`` poses per axis
         (θ held at 0 for an object ``symmetric`` about z): ((3,) e⁻¹·w, P there). P_b(G) of any
         belief is at most about this (the loop's goal ceiling), so a peak at or below 1 − δ means
         success is never declared."""
-        rel = _box_grid(self.scale, symmetric, steps)
+        rel = _box_grid(self.box, symmetric, steps)
         p = self(rel)
         k = int(np.argmax(p))
         return rel[k], float(p[k])
@@ -94,14 +101,20 @@ def reliability_scale(goal: GoalConfig, theta_range: float) -> np.ndarray:
 
 
 def fit_goal_reliability(goal: GoalConfig, theta_range: float, rel: np.ndarray, contacts: np.ndarray,
-                         world: np.ndarray) -> GoalReliability:
+                         world: np.ndarray, scales: tuple[np.ndarray, ...] = ()) -> GoalReliability:
     """Penalised maximum likelihood of the world's outcomes ``world`` (n,) bool at relative poses
-    ``rel`` (n, 3) with simulated contacts ``contacts`` (n,) bool."""
-    scale = reliability_scale(goal, theta_range)
-    X = _features(_units(rel, scale), np.asarray(contacts, bool))
+    ``rel`` (n, 3) with simulated contacts ``contacts`` (n,) bool, in units of the tolerances or
+    of one of ``scales`` ((3,) each), whichever predicts held-out outcomes best."""
     y = np.asarray(world, float).reshape(-1)
-    penalty = _cross_validated(X, y)
-    return GoalReliability(_fit(X, y, penalty), scale, int(len(y)), int(y.sum()), penalty)
+    box = reliability_scale(goal, theta_range)
+    best = None
+    for scale in (box, *(np.asarray(s, float) for s in scales)):
+        X = _features(_units(rel, scale), np.asarray(contacts, bool))
+        penalty, loss = _cross_validated(X, y)
+        if best is None or loss < best[0] - 1e-9:
+            best = (loss, scale, X, penalty)
+    _, scale, X, penalty = best
+    return GoalReliability(_fit(X, y, penalty), scale, box, int(len(y)), int(y.sum()), penalty)
 
 
 def _fit(X: np.ndarray, y: np.ndarray, penalty: float) -> np.ndarray:
@@ -120,13 +133,13 @@ def _fit(X: np.ndarray, y: np.ndarray, penalty: float) -> np.ndarray:
     return minimize(loss, np.zeros(X.shape[1]), jac=True, method="L-BFGS-B").x
 
 
-def _cross_validated(X: np.ndarray, y: np.ndarray) -> float:
-    """The penalty of :data:`PENALTIES` whose fits predict held-out outcomes best (mean log-loss
-    over :data:`FOLDS` folds, dealt in order: the calibration's poses are already shuffled);
-    the largest when there are too few samples or one outcome only."""
+def _cross_validated(X: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """The penalty of :data:`PENALTIES` whose fits predict held-out outcomes best (summed log-loss
+    over :data:`FOLDS` folds, dealt in order: the calibration's poses are already shuffled), and
+    that loss; the largest penalty (loss ∞) when there are too few samples or one outcome only."""
     n = len(y)
     if n < 2 * FOLDS or y.min() == y.max():
-        return PENALTIES[-1]
+        return PENALTIES[-1], np.inf
     fold = np.arange(n) % FOLDS
     best, best_loss = PENALTIES[-1], np.inf
     for penalty in PENALTIES:
@@ -137,4 +150,4 @@ def _cross_validated(X: np.ndarray, y: np.ndarray) -> float:
             loss += np.sum(np.logaddexp(0.0, s) - y[test] * s)
         if loss < best_loss - 1e-9:
             best, best_loss = penalty, loss
-    return best
+    return best, best_loss

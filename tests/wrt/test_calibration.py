@@ -89,6 +89,15 @@ def test_the_goal_map_samples_the_poses_about_the_estimate_a_narrow_grasp_needs(
     assert np.array_equal(rel, goal_poses(cfg, "high", 120, seed=1))
 
 
+def test_the_goal_map_resolves_a_grasp_that_holds_only_millimetres_from_the_estimate():
+    # the giant teacup's handle grasp in PyBullet held 17 of 20 within ±3 mm, ±0.03 rad and 9 of
+    # 20 within ±7 mm, ±0.07 rad; a map with 2 poses in that window fitted 0.37 at the estimate
+    cfg = load_object("giant_teacup")
+    rel = goal_poses(cfg, "high", 160, seed=1)
+    window = np.all(np.abs(rel) <= [0.003, 0.003, 0.03], axis=1)
+    assert window.sum() >= 25, window.sum()
+
+
 def test_calibrate_command_keys_and_cache(tmp_path, small_box):
     """Against the geometric world (fast): the JSON keys, then a rerun that does no work."""
     folder = small_box()

@@ -32,6 +32,27 @@ def test_the_fit_finds_a_success_region_smaller_than_the_tolerances():
     assert rel_fit.summary()["samples"] == 300 and rel_fit.summary()["successes"] == int(world.sum())
 
 
+def test_a_grasp_that_holds_millimetres_from_the_estimate_is_fitted_in_a_narrower_scale():
+    # like the giant teacup's handle grasp: it holds within 3 mm and 0.03 rad of a ±5 cm, ±0.5 rad
+    # box; the map has a quarter of its poses there, a quarter about it, half over the box
+    goal = GoalConfig(x_tol=0.05, y_tol=0.05, theta_tol=0.5)
+    rng = np.random.default_rng(3)
+    tight = rng.normal(0.0, [0.0025, 0.0025, 0.013], (40, 3))
+    near = rng.normal(0.0, [0.01, 0.01, 0.052], (40, 3))
+    wide = rng.uniform(-1, 1, (80, 3)) * [0.05, 0.05, 0.5]
+    rel = np.concatenate([tight, near, wide])
+    world = np.all(np.abs(rel) < [0.003, 0.003, 0.03], axis=1)
+    contacts = np.ones(len(rel), bool)
+    narrow = np.array([0.01, 0.01, 0.052])
+    in_tolerances = fit_goal_reliability(goal, 0.5, rel, contacts, world)
+    fit = fit_goal_reliability(goal, 0.5, rel, contacts, world, scales=(narrow,))
+    assert np.allclose(fit.scale, narrow) and np.allclose(in_tolerances.scale, [0.05, 0.05, 0.5])
+    assert fit(np.zeros((1, 3)))[0] > 0.85 > in_tolerances(np.zeros((1, 3)))[0]
+    assert fit(np.array([[0.01, 0.0, 0.0]]))[0] < 0.2  # 1 cm off, where nothing held
+    where, _ = fit.peak()
+    assert np.all(np.abs(where) <= [0.005, 0.005, 0.05]), where  # the peak where the grasps held
+
+
 def test_a_map_whose_grasps_all_failed_says_so_without_diverging():
     rel, contacts, world = _samples(40, 1, lambda r: np.zeros(len(r), bool))
     fit = fit_goal_reliability(GOAL, 0.3, rel, contacts, world)
