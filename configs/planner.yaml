@@ -42,7 +42,6 @@ search:                          # §3.2, §3.11
   threads: auto                  # the root's branches are valued on this many threads (1: none; auto: the cores free now)
   catastrophic: true             # §5.2.1 R_τ: a first touch by an unsensed part of the hand counts as failure
   turn_symmetric: true           # an object whose goal ignores θ: turn the estimate about its axis to where a WRT is feasible
-  turn_when_stuck: true          # no WRT feasible at the MLS: run the info WRT feasible at the nearest turn of the estimate (false: the trial ends infeasible)
 resolution:                      # §4.2, §5.2.1: the variable-resolution belief (rrg_cli/wrt/resolution.py)
   enabled: true                  # false: the preset's fixed grid throughout (the thesis's choice)
   fine_spacing: [0.0025, 0.0025, 0.025]  # m, m, rad: x, y at the low grid's 0.25 cm

@@ -76,12 +76,6 @@ class SearchParams(Strict):
     # a WRT is feasible (a can close to the robot is grasped from the side the arm reaches);
     # false: WRTs run at the most likely state only
     turn_symmetric: bool = True
-    # when no WRT is feasible at the most likely state (a teacup or jug turned so far that its
-    # handle is out of the arm's reach), run the information-gathering WRT that is feasible at
-    # the nearest turn of the estimate about its vertical axis, and update the belief with it
-    # there (each reading is relative to the pose its WRT ran at); false: the trial ends
-    # "infeasible", as the loop the thesis describes does
-    turn_when_stuck: bool = True
 
     def thread_count(self) -> int:
         """``threads`` as a number: with auto, the cores other processes leave free now."""

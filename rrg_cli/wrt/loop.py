@@ -23,14 +23,11 @@ from ..geometry.hand import hand_points
 from ..core.object_config import GridSpec
 from .belief import BeliefGrid, EmptyBeliefError
 from .likelihood import missed_contact_loglik, observation_loglik
-from .planner import SymmetricAim, make_planner
+from .planner import make_planner
 from .resolution import Reading, border_mass, coarsen, gaussian_on, refilter, resample, window_mass
 from .search import PlanningModel
 from .transition import observed_pushes, reorient
 from .update import update
-
-# the turns tried when no WRT is feasible at the MLS are memoised on the estimate rounded to this
-TURN_RESOLUTION = (0.001, 0.001, 0.001)  # m, m, rad
 
 
 @dataclass
@@ -280,18 +277,6 @@ def run_trial(
             on_step(rec, belief)
         return True
 
-    def turned_info(now: PlanningModel, e: np.ndarray) -> tuple[str | None, np.ndarray]:
-        """The information-gathering WRT feasible at the smallest turn of e about its axis, and
-        that turned estimate; (None, e) when there is none."""
-        aim = SymmetricAim(now.feasible, TURN_RESOLUTION)
-        best = None
-        for w in cfg.wrts:
-            if w.kind in ("info", "sweep") and (at := aim.aim(w, e)) is not None:
-                turn = abs(float(pose.wrap_angle(at[2] - e[2])))
-                if best is None or turn < best[0]:
-                    best = (turn, w.name, at)
-        return (None, e) if best is None else (best[1], best[2])
-
     def last_goal_p() -> float | None:
         """P(G) of the goal grasp just run, judged with its readings; None when the last action
         was no goal grasp (or the strategy, open-loop, declares nothing)."""
@@ -319,8 +304,6 @@ def run_trial(
         else:
             action, info = planners[resolution].decide(belief)
         plan_s = time.perf_counter() - t0
-        if action is None and params.search.turn_when_stuck and strategy == "rrg-info":
-            action, e = turned_info(now, e)
         if action is None:
             outcome = GraspOutcome(False, "infeasible", details={"reason": "no WRT is feasible at the MLS", "mls": e.tolist()})
             break

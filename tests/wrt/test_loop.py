@@ -204,27 +204,3 @@ def test_execute_rejects_bad_delta_and_leaf(argv, needle, box_cfg, capsys):
     code, out = _execute_json(["--object", box_cfg.folder, *argv], capsys)
     lines = [ln for ln in out.err.splitlines() if ln.startswith("error:")]
     assert code != 0 and len(lines) == 1 and needle in lines[0] and "Traceback" not in out.err
-
-
-def test_with_no_wrt_feasible_at_the_mls_the_info_wrt_runs_at_the_nearest_feasible_turn(small_box):
-    # the arm reaches the WRTs only with the estimate turned 0.4 rad (a handle out of reach):
-    # the loop runs the info grasp there and reads its contacts relative to that pose; with
-    # search.turn_when_stuck off the trial ends at once, infeasible
-    cfg = load_object(small_box("stuckbox", wrts=[
-        small_box.top_down("goal", "goal", 0.0, 0.0, 0.16, 1.5708, open_angle=-0.3),
-        small_box.top_down("info", "info", 0.0, 0.0, 0.16, 0.0, open_angle=-0.3)]))
-
-    def reach(wrt, e):
-        return wrt.kind == "info" and abs(float(e[2]) - 0.4) < 0.06
-
-    for stuck, first in ((True, "info"), (False, None)):
-        model = planning_model(cfg, "high")
-        model.params = model.params.model_copy(update={"search": model.params.search.model_copy(
-            update={"turn_when_stuck": stuck, "max_actions": 3})})
-        model.feasible = model.tree_feasible = reach
-        result = run_trial(cfg, model, "rrg-info", make_backend("geometric", cfg, seed=0), np.zeros(3), seed=0)
-        if first is None:
-            assert result.actions == 0 and result.outcome == "infeasible"
-        else:
-            assert result.steps[0].wrt == first and abs(result.steps[0].e[2] - 0.4) < 0.06
-            assert result.steps[0].contacts > 0
