@@ -35,17 +35,16 @@ wrts:
   # the palm centre): with the inward-bent tips at ±1.1 cm the bar's face stopped them on their
   # way in (PyBullet, object at the estimate). Starts above and 15.5 cm behind the handle (a start
   # far behind would sit at the WAM's shoulder; nearer, F3's tip drops onto the top strut when the
-  # jug is turned), drops, then moves in. The palm runs 2 mm outside the bar's centre line (y
-  # -0.139): centred (-0.137) the grasp sat on a knife edge (F3 missed at the estimate, world 6);
-  # in world 7, over 40 seeded offsets of ±3 mm / ±0.03 rad, -0.139 held 37, -0.137 36, -0.143
-  # 23 (its F1 or F2 on the bar with an unsensed side), and of ±7 mm / ±0.07 rad 24, 22 and 17
-  # (lift_and_check at each offset).
+  # jug is turned), drops, then moves in. The palm runs 6 mm outside the bar's centre line (y
+  # -0.143, not -0.137): with guarded moves at 5 cm/s the centred grasp sat on a knife edge (F3
+  # missed at the estimate); this line held in 7 of 13 offsets of ±1 cm / ±0.1 rad, the centred
+  # one in 4 (PyBullet, lift_and_check at each offset).
   - name: goal
     kind: goal
     waypoints:
-      - {xyz: [-0.155, -0.139, 0.38], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.155, -0.139, 0.16], rpy: [0.0, 1.5708, 0.0]}
-      - {xyz: [-0.035, -0.139, 0.16], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.155, -0.143, 0.38], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.155, -0.143, 0.16], rpy: [0.0, 1.5708, 0.0]}
+      - {xyz: [-0.035, -0.143, 0.16], rpy: [0.0, 1.5708, 0.0]}
     spread: 0.0
     close: true
     open_angle: -0.1
