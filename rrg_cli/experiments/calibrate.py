@@ -20,7 +20,7 @@ from ..core.planner_config import PlannerConfig, TransitionParams, load_planner
 from ..core.pose import wrap_angle
 from ..core.robot_config import load_robot
 from ..wrt.calibration import GOAL_MAP_VERSION, GoalSample, calibrate, fit_reliability, scaled_goal
-from ..wrt.goal_reliability import GoalReliability, reliability_scale
+from ..wrt.goal_reliability import GoalReliability
 from ..wrt.calibration_artifact import CalibrationRecord, calibration_location, read_calibration, write_calibration
 from ..wrt.precompute import hand_layout, object_model
 
@@ -206,9 +206,7 @@ def goal_window(cfg: ObjectConfig, rec: CalibrationRecord) -> dict:
     _, peak = fit.peak(symmetric=symmetric)
     delta = load_planner().search.delta
     at_centre = fit.summary()["at_centre"]
-    grid = cfg.preset(rec.settings.get("level", "high")).grid
-    box = reliability_scale(cfg.goal, (grid.shape[2] - 1) / 2.0 * grid.spacing[2])  # the tolerances, not the fit's units
-    recentre = bool(held is not None and np.any(np.abs(centre) >= RECENTRE_FRACTION * box))
+    recentre = bool(held is not None and np.any(np.abs(centre) >= RECENTRE_FRACTION * fit.box))  # the tolerances, not the fit's units
     # the hand relative to the object in the best case is r*⁻¹·H: translate by −R(−θ*)·t*, turn by −θ*
     c, s = np.cos(-centre[2]), np.sin(-centre[2])
     move = -np.array([c * centre[0] - s * centre[1], s * centre[0] + c * centre[1]])

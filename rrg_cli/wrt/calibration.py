@@ -36,7 +36,7 @@ from ..geometry.hand import HandModel
 from ..geometry.sensors import reported_contacts
 from ..geometry.sweep import ObjectScene, simulate, waypoint_matrices
 from .goal import contacts_met
-from .goal_reliability import GoalReliability, fit_goal_reliability
+from .goal_reliability import GoalReliability, fit_goal_reliability, reliability_scale
 from .transition import STAY_ZONE, observed_pushes, squeezed
 
 # a move without any sensed push larger than this (m, normalised) is an unsensed shove: the
@@ -263,7 +263,7 @@ def _goal_reach(cfg: ObjectConfig, level: str) -> tuple[np.ndarray, np.ndarray]:
     g = cfg.goal
     spacing = np.asarray(cfg.preset(level).grid.spacing, float)
     half = (np.asarray(cfg.preset(level).grid.shape) - 1) / 2.0 * spacing
-    tol = np.array([g.x_tol, g.y_tol, g.theta_tol if g.theta_tol is not None else half[2]])
+    tol = reliability_scale(g, half[2])
     return tol, tol + np.array([spacing[0], spacing[1], spacing[2] if g.theta_tol is not None else 0.0])
 
 
